@@ -1,0 +1,221 @@
+"""The ``bvhrender`` command: click commands, and errors turned into one line and an exit code.
+
+Exit status: 0 success, 1 bad input or a failed render, 2 wrong usage (click's own), 130 on
+Ctrl-C. No traceback unless ``--debug`` is given anywhere on the command line.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from .errors import BVHRenderError
+from .options import CAMERAS, LAYOUTS, STYLES, UPS, VIEWS, RenderOptions, parse_size
+
+_DEFAULTS = RenderOptions()
+
+
+class _DefaultRenderGroup(click.Group):
+    """A group whose first argument, when it names no command, starts ``render``:
+    ``bvhrender clip.bvh -o clip.mp4`` is ``bvhrender render clip.bvh -o clip.mp4``."""
+
+    def resolve_command(self, ctx: click.Context, args: list[str]):  # type: ignore[override]
+        if args and args[0] in self.commands:
+            return super().resolve_command(ctx, args)
+        return "render", self.commands["render"], args
+
+    def format_usage(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        formatter.write_usage("bvhrender", "CLIP.bvh [CLIP.bvh ...] -o OUTPUT [OPTIONS]\n       bvhrender COMMAND [ARGS]...")
+
+
+def _positions_option(f: Callable) -> Callable:
+    return click.option(
+        "--positions",
+        type=click.Choice(["auto", "add", "replace"]),
+        default="auto",
+        show_default=True,
+        help="How position channels of joints with a non-zero OFFSET are read: added to the "
+        "OFFSET, replacing it, or decided per joint from the data.",
+    )(f)
+
+
+def _size(ctx: click.Context, param: click.Parameter, value: str) -> tuple[int, int]:
+    try:
+        return parse_size(value)
+    except BVHRenderError as e:
+        raise click.BadParameter(str(e)) from None
+
+
+def render_options(f: Callable) -> Callable:
+    """Add every render option to a command and hand it one ``options: RenderOptions``."""
+    specs: list[tuple[tuple[str, ...], dict[str, Any]]] = [
+        (("--style",), dict(type=click.Choice(STYLES), default=_DEFAULTS.style, show_default=True,
+                            help="bones: shaded capsules and joints; points: a sphere per joint; sticks: a line per bone.")),
+        (("--size",), dict(default=f"{_DEFAULTS.width}x{_DEFAULTS.height}", show_default=True,
+                           callback=_size, help="Frame size WIDTHxHEIGHT in pixels.")),
+        (("--fps",), dict(type=float, default=None, help="Output frame rate [default: the clip's]; another rate resamples by time.")),
+        (("--start",), dict(default=None, help="First frame: a frame number (120) or seconds (2.5s).")),
+        (("--end",), dict(default=None, help="Stop before this frame number or time (seconds with 's').")),
+        (("--camera",), dict(type=click.Choice(CAMERAS), default=_DEFAULTS.camera, show_default=True,
+                             help="fit: frame the whole clip; follow: track the root; fixed: --azimuth/--elevation/--distance.")),
+        (("--azimuth",), dict(type=float, default=None, help="Camera angle about the up axis, degrees.")),
+        (("--elevation",), dict(type=float, default=None, help="Camera angle above the ground, degrees.")),
+        (("--distance",), dict(type=float, default=None, help="Camera distance from the target, file units [default: fit].")),
+        (("--view",), dict(type=click.Choice(VIEWS), default=None, help="Look from the front, the side or the top.")),
+        (("--up",), dict(type=click.Choice(UPS), default=_DEFAULTS.up, show_default=True, help="The up axis of the capture.")),
+        (("--bg", "background"), dict(default=_DEFAULTS.background, show_default=True, help="Background colour (#rrggbb or a name).")),
+        (("--color",), dict(default=_DEFAULTS.color, show_default=True, help="Skeleton colour (#rrggbb or a name).")),
+        (("--label/--no-label",), dict(default=_DEFAULTS.label, show_default=True, help="Draw the clip name and frame/time on the frames.")),
+        (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,
+                           help="Multisampling on top of the built-in anti-aliasing (slow on CPUs).")),
+        (("--crf",), dict(type=click.IntRange(0, 51), default=_DEFAULTS.crf, show_default=True, help="H.264 quality: lower is better and larger.")),
+        (("--preset",), dict(default=_DEFAULTS.preset, show_default=True, help="x264 preset (ultrafast ... veryslow).")),
+        (("--layout",), dict(type=click.Choice(LAYOUTS), default=_DEFAULTS.layout, show_default=True,
+                             help="Several clips: side by side, or overlaid in one scene.")),
+    ]
+    names = {"style", "size", "fps", "start", "end", "camera", "azimuth", "elevation", "distance", "view",
+             "up", "background", "color", "label", "msaa", "crf", "preset", "layout"}
+
+    @functools.wraps(f)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        values = {name: kwargs.pop(name) for name in names}
+        width, height = values.pop("size")
+        values["msaa"] = int(values["msaa"])
+        try:
+            kwargs["options"] = RenderOptions(width=width, height=height, **values)
+        except BVHRenderError as e:
+            raise click.UsageError(str(e)) from None
+        return f(*args, **kwargs)
+
+    for decls, attrs in reversed(specs):
+        wrapper = click.option(*decls, **attrs)(wrapper)
+    return wrapper
+
+
+@click.group(
+    cls=_DefaultRenderGroup,
+    context_settings=dict(help_option_names=["-h", "--help"], ignore_unknown_options=True, max_content_width=100),
+)
+@click.version_option(package_name="bvhrender")
+def cli() -> None:
+    """Render BVH motion capture to MP4, GIF or PNG frames, headless.
+
+    \b
+      bvhrender clip.bvh -o clip.mp4          render one capture
+      bvhrender a.bvh b.bvh -o cmp.mp4        several, side by side (--layout overlay: one scene)
+      bvhrender info clip.bvh                 what is in a file
+      bvhrender batch IN_DIR -o OUT_DIR       a whole dataset, in parallel
+      bvhrender check clip.bvh --golden DIR   golden-image test for CI
+      bvhrender sheet clip.bvh -o sheet.png   key frames in one image
+
+    Add --debug anywhere to see a traceback instead of a one-line error.
+    """
+
+
+@cli.command("render")
+@click.argument("clips", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(), help="Output: .mp4, .gif, or a PNG pattern such as frames/%05d.png.")
+@render_options
+@_positions_option
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary line.")
+def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, positions: str, quiet: bool) -> None:
+    """Render CLIPS (one or more .bvh files) to OUTPUT."""
+    from . import render
+    from .clip import load
+    from .encode import check_writable, output_kind
+
+    output_kind(output)
+    check_writable(output)
+    started = time.perf_counter()
+    loaded = [load(path, positions) for path in clips]
+    stats = render.render(loaded if len(loaded) > 1 else loaded[0], output, options, progress=False if quiet else None)
+    if not quiet:
+        click.echo(f"wrote {output}: {stats.frames} frames in {time.perf_counter() - started:.2f} s", err=True)
+
+
+@cli.command("info")
+@click.argument("clip", type=click.Path(dir_okay=False))
+@_positions_option
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object for machines.")
+def info_command(clip: str, positions: str, as_json: bool) -> None:
+    """Describe CLIP: joints, channels, frames, frame rate, bounds, up axis and units."""
+    from .clip import load
+    from .info import describe, format_text
+
+    summary = describe(load(clip, positions))
+    click.echo(json.dumps(summary, indent=2) if as_json else format_text(summary))
+
+
+# --- dataset commands (batch, check, sheet) ---
+
+
+@cli.command("batch")
+@click.argument("in_dir", type=click.Path(file_okay=False, exists=True))
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Folder for the renders; IN_DIR's sub-folders are mirrored in it.")
+@click.option("--format", "fmt", type=click.Choice(["mp4", "gif", "png"]), default="mp4", show_default=True,
+              help="png: a folder of frames per file, NAME/%05d.png.")
+@click.option("--glob", "pattern", default="**/*.bvh", show_default=True, help="Which files, relative to IN_DIR.")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
+              help="Worker processes, each with its own GL context [default: the CPU count].")
+@click.option("--shard", default=None, metavar="K/N",
+              help="Render only shard K of N (K from 0): files whose path's CRC-32 mod N is K.")
+@click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
+@click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
+@render_options
+@_positions_option
+@click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary line.")
+def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None, shard: str | None,
+                  skip_existing: bool, report: str | None, options: RenderOptions, positions: str, quiet: bool) -> None:
+    """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
+    from . import batch
+
+    summary = batch.run(in_dir, out_dir, options, fmt=fmt, pattern=pattern, jobs=jobs,
+                        shard=batch.parse_shard(shard) if shard else None, skip_existing=skip_existing,
+                        report=report, positions=positions, quiet=quiet)
+    if summary.failed:
+        sys.exit(1)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: run the command line, one line on stderr for any error."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in args
+    args = [a for a in args if a != "--debug"]
+    try:
+        cli.main(args=args, prog_name="bvhrender", standalone_mode=False)
+    except click.exceptions.Exit as e:
+        sys.exit(e.exit_code)
+    except click.ClickException as e:
+        e.show()
+        sys.exit(e.exit_code)
+    except click.exceptions.Abort:
+        click.echo("interrupted", err=True)
+        sys.exit(130)
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        click.echo("interrupted", err=True)
+        sys.exit(130)
+    except BVHRenderError as e:
+        if debug:
+            raise
+        click.echo(str(e), err=True)
+        sys.exit(1)
+    except OSError as e:  # a missing file, a full disk: say which and why
+        if debug:
+            raise
+        where = f"{e.filename}: " if e.filename else ""
+        click.echo(f"{where}{e.strerror or e}", err=True)
+        sys.exit(1)
+    except Exception as e:  # a bug, or an OS error we did not foresee: still one line
+        if debug:
+            raise
+        click.echo(f"error: {type(e).__name__}: {e} (run with --debug for the traceback)", err=True)
+        sys.exit(1)

@@ -1,0 +1,80 @@
+"""What ``bvhrender info`` reports about a clip, as a plain dict and as text."""
+
+from __future__ import annotations
+
+from collections import Counter
+from typing import Any
+
+import numpy as np
+
+from .clip import Clip
+
+# Figure heights that a standing person has in each unit; the first match names the guess.
+_UNIT_GUESSES = (
+    (0.5, 3.0, "metres"),
+    (3.0, 30.0, "decimetres or inches-like units (CMU)"),
+    (30.0, 300.0, "centimetres"),
+    (300.0, 3000.0, "millimetres"),
+)
+
+
+def guess_units(height: float) -> str:
+    """The unit in which a human of ``height`` would be a plausible size."""
+    for low, high, name in _UNIT_GUESSES:
+        if low <= height < high:
+            return name
+    return "unknown"
+
+
+def describe(clip: Clip) -> dict[str, Any]:
+    """Everything ``info`` prints, JSON-ready."""
+    sk = clip.skeleton
+    joints = [i for i in range(len(sk)) if not sk.is_end_site[i]]
+    orders = Counter(
+        "".join(c[0] for c in sk.channels[j] if c.endswith("rotation")) or "-" for j in joints
+    )
+    lo, hi = clip.bounds()
+    height = clip.figure_height()
+    return {
+        "file": clip.source,
+        "joints": len(joints),
+        "end_sites": int(sk.is_end_site.sum()),
+        "roots": [sk.names[r] for r in sk.roots],
+        "channels": sk.num_channels,
+        "rotation_orders": dict(orders.most_common()),
+        "frames": clip.num_frames,
+        "frame_time": clip.frame_time,
+        "fps": clip.fps,
+        "duration": clip.duration,
+        "bounds": {"min": lo.tolist(), "max": hi.tolist()},
+        "up_axis": clip.up_axis(),
+        "figure_height": height,
+        "units_guess": guess_units(height),
+        "position_readings": clip.position_readings,
+        "names": list(sk.names),
+        "parents": sk.parents.tolist(),
+    }
+
+
+def format_text(summary: dict[str, Any]) -> str:
+    """The human-readable form of ``describe``'s dict."""
+    fmt = lambda v: np.array2string(np.asarray(v), precision=3, suppress_small=True, separator=", ")  # noqa: E731
+    orders = ", ".join(f"{order} x{n}" for order, n in summary["rotation_orders"].items())
+    lines = [
+        f"file:        {summary['file']}",
+        f"joints:      {summary['joints']} ({summary['end_sites']} end sites, roots: {', '.join(summary['roots'])})",
+        f"channels:    {summary['channels']} (rotation orders: {orders})",
+        f"frames:      {summary['frames']} at {summary['fps']:.6g} fps (frame time {summary['frame_time']:.9g} s)",
+        f"duration:    {summary['duration']:.3f} s",
+        f"bounds:      min {fmt(summary['bounds']['min'])}  max {fmt(summary['bounds']['max'])}",
+        f"up axis:     {summary['up_axis'].upper()} (figure about {summary['figure_height']:.4g} units tall: "
+        f"{summary['units_guess']}, if it is a person)",
+    ]
+    readings = summary["position_readings"]
+    if readings:
+        by_reading = Counter(readings.values())
+        detail = ", ".join(f"{name}: {how}" for name, how in list(readings.items())[:8])
+        more = f", ... ({len(readings) - 8} more)" if len(readings) > 8 else ""
+        counts = ", ".join(f"{n} {how}" for how, n in by_reading.items())
+        lines.append(f"positions:   {counts} ({detail}{more})")
+    return "\n".join(lines)
