@@ -156,10 +156,20 @@ class Clip:
         pos = self._sample_positions()
         return np.median(pos.max(axis=1) - pos.min(axis=1), axis=0)
 
-    def up_axis(self) -> str:
-        """"y" or "z": the axis along which the figure is, frame by frame, the taller (median)."""
+    @cached_property
+    def _up_axis(self) -> str:
+        head, feet = _head_and_feet(self.skeleton)
+        if head is not None and feet:
+            pos = self._sample_positions()
+            rise = np.median(pos[:, head] - pos[:, feet].mean(axis=1), axis=0)
+            return "z" if abs(rise[2]) > abs(rise[1]) else "y"
         extents = self._extents
         return "z" if extents[2] > extents[1] else "y"
+
+    def up_axis(self) -> str:
+        """"y" or "z": the direction from the feet to the head where the names show them, else
+        the axis along which the figure is, frame by frame, the taller (median)."""
+        return self._up_axis
 
     def figure_height(self) -> float:
         """The figure's typical size along its up axis (median over frames), in file units."""
@@ -241,6 +251,20 @@ class Clip:
             blended = slerp(q[i0], q[i0 + 1], w)
             out[:, cols] = matrix_to_euler(order, quaternion_to_matrix(blended))
         return self._derive(out, frame_time)
+
+
+def _head_and_feet(skeleton: Skeleton) -> tuple[int | None, list[int]]:
+    """The first joint named like a head, and every joint named like a foot, ankle or toe."""
+    head, feet = None, []
+    for i, name in enumerate(skeleton.names):
+        if skeleton.is_end_site[i]:
+            continue
+        base = name.rsplit(":", 1)[-1].lower()  # "mixamorig:Head" -> "head"
+        if head is None and base.startswith("head"):
+            head = i
+        elif any(word in base for word in ("foot", "ankle", "toe")):
+            feet.append(i)
+    return head, feet
 
 
 def loads(data: str | bytes, positions: str = "auto", *, source: str = "<string>") -> Clip:

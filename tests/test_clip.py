@@ -5,6 +5,7 @@ import pytest
 
 import bvhrender
 from bvhrender.errors import RenderError
+from conftest import shared_params
 
 SPIN = """HIERARCHY
 ROOT root
@@ -78,3 +79,10 @@ def test_bounds_and_up_axis():
     np.testing.assert_allclose(lo, pos.min(axis=(0, 1)))
     np.testing.assert_allclose(hi, pos.max(axis=(0, 1)))
     assert clip.up_axis() in ("y", "z")
+
+
+@pytest.mark.parametrize("path", shared_params())
+def test_up_axis_of_real_captures(path):
+    # SOURCES.md: the MakeHuman rigs and video2bvh are Z-up, every other file Y-up.
+    z_up = path.name.startswith(("makehuman_", "video2bvh_"))
+    assert bvhrender.load(path).up_axis() == ("z" if z_up else "y")
