@@ -31,7 +31,8 @@ class _DefaultRenderGroup(click.Group):
         return "render", self.commands["render"], args
 
     def format_usage(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
-        formatter.write_usage("bvhrender", "CLIP.bvh [CLIP.bvh ...] -o OUTPUT [OPTIONS]\n       bvhrender COMMAND [ARGS]...")
+        formatter.write("Usage: bvhrender CLIP.bvh [CLIP.bvh ...] -o OUTPUT [OPTIONS]\n"
+                        "       bvhrender COMMAND [ARGS]...\n")
 
 
 def _positions_option(f: Callable) -> Callable:
@@ -125,7 +126,8 @@ def cli() -> None:
 @_positions_option
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary line.")
 def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, positions: str, quiet: bool) -> None:
-    """Render CLIPS (one or more .bvh files) to OUTPUT."""
+    """Render CLIPS (one or more .bvh files) to OUTPUT; the default command, so
+    ``bvhrender clip.bvh -o clip.mp4`` needs no ``render``."""
     from . import render
     from .clip import load
     from .encode import check_writable, output_kind
@@ -163,9 +165,9 @@ def info_command(clip: str, positions: str, as_json: bool) -> None:
               help="png: a folder of frames per file, NAME/%05d.png.")
 @click.option("--glob", "pattern", default="**/*.bvh", show_default=True, help="Which files, relative to IN_DIR.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
-              help="Worker processes, each with its own GL context [default: the CPU count].")
+              help="Worker processes, each with its own GL context [default: the CPUs this process may use].")
 @click.option("--shard", default=None, metavar="K/N",
-              help="Render only shard K of N (K from 0): files whose path's CRC-32 mod N is K.")
+              help="Render only shard K of N (K from 0 to N-1), chosen by a hash of each relative path.")
 @click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
 @render_options
@@ -181,6 +183,78 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
                         report=report, positions=positions, quiet=quiet)
     if summary.failed:
         sys.exit(1)
+
+
+def _explicit_options(ctx: click.Context) -> set[str]:
+    """RenderOptions fields (and ``positions``) given on the command line, not defaulted."""
+    given = {name for name in ctx.params if ctx.get_parameter_source(name) is click.core.ParameterSource.COMMANDLINE}
+    return given - {"size"} | ({"width", "height"} if "size" in given else set())
+
+
+@cli.command("check")
+@click.argument("clips", type=click.Path(exists=True))
+@click.option("--golden", required=True, type=click.Path(file_okay=False),
+              help="Golden folder: for one clip its PNGs and options.json; for a folder of clips, a tree mirroring it.")
+@click.option("--frames", default=None,
+              help="Output frame numbers, e.g. 0,50,100 [default: the golden set's, else 4 evenly spaced].")
+@click.option("--update", is_flag=True, help="Write or refresh the golden PNGs and options.json instead of comparing.")
+@click.option("--out", "failures", default="check-failures", show_default=True, type=click.Path(file_okay=False),
+              help="Where a mismatch's rendered frame, difference image and golden|rendered|difference strip go.")
+@click.option("--junit", type=click.Path(dir_okay=False), default=None, help="Write a JUnit XML report here.")
+@click.option("--glob", "pattern", default="**/*.bvh", show_default=True, help="Which files, when CLIPS is a folder.")
+@click.option("--tolerance", type=click.FloatRange(0, 1), default=None,
+              help="Fraction of pixels that may differ [default: the golden set's, else imagediff.MAX_BAD].")
+@render_options
+@_positions_option
+def check_command(clips: str, golden: str, frames: str | None, update: bool, failures: str, junit: str | None,
+                  pattern: str, tolerance: float | None, options: RenderOptions, positions: str) -> None:
+    """Render key frames of CLIPS (a .bvh file or a folder of them) and compare them with golden
+    images; exit 1 on any mismatch. Stored options.json settings apply unless given here."""
+    from pathlib import Path
+
+    from . import check
+
+    given = check.Settings(options, positions, tuple(check.parse_frames(frames)) if frames else None, tolerance)
+    explicit = _explicit_options(click.get_current_context())
+    if Path(clips).is_dir():
+        results = check.check_tree(clips, golden, given, explicit, failures=failures, update=update, pattern=pattern)
+    else:
+        results = [check.check_clip(clips, golden, given, explicit, failures=Path(failures) / Path(clips).stem,
+                                    update=update)]
+    for result in results:
+        if result.error:
+            click.echo(f"ERROR {result.name}: {result.error}")
+        for frame in result.frames:
+            click.echo(check.format_line(result, frame))
+    if junit:
+        check.write_junit(junit, results)
+    failed = sum(not r.passed for r in results)
+    click.echo(f"{len(results) - failed} of {len(results)} clips {'written' if update else 'passed'}", err=True)
+    if failed:
+        sys.exit(1)
+
+
+@cli.command("sheet")
+@click.argument("clip", type=click.Path(dir_okay=False, exists=True))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="The sheet, a .png file.")
+@click.option("--frames", default="4", show_default=True,
+              help="How many key frames, spread evenly; or a list of output frame numbers, e.g. 0,40,80.")
+@click.option("--every", default=None, help="One key frame every interval instead: 0.5s (seconds) or 30 (frames).")
+@click.option("--columns", type=click.IntRange(min=1), default=None, help="Panels per row [default: all in one row].")
+@click.option("--styles", default=None,
+              help="Several styles, one block of rows each, e.g. points,sticks [default: --style].")
+@render_options
+@_positions_option
+def sheet_command(clip: str, output: str, frames: str, every: str | None, columns: int | None, styles: str | None,
+                  options: RenderOptions, positions: str) -> None:
+    """Put key frames of CLIP side by side (or in a grid) in one labelled PNG."""
+    from . import sheet
+
+    count, picks = sheet.parse_frame_choice(frames)
+    width, height = sheet.write_sheet(clip, output, options, positions=positions, count=count, every=every,
+                                      frames=picks, columns=columns,
+                                      styles=[s.strip() for s in styles.split(",")] if styles else None)
+    click.echo(f"wrote {output}: {width}x{height}", err=True)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -1,0 +1,106 @@
+"""A built-in 5x9 bitmap font for frame labels, so no system font is ever needed.
+
+Each glyph is 5 pixels wide and 9 tall: rows 0-6 above the baseline (capitals and digits),
+rows 7-8 for descenders. Glyphs sit in 6x10 cells (one blank column and row between them).
+Printable ASCII (32-126) is covered; any other character draws as a hollow box.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+GLYPH_W, GLYPH_H = 5, 9
+ADVANCE, LINE_HEIGHT = GLYPH_W + 1, GLYPH_H + 1
+
+# One 9-character word per glyph, in code order from the space (32). Each character is one row,
+# top first: a base-32 digit whose five bits are the row's pixels, most significant bit leftmost.
+_TABLE = (
+    "000000000 444440400 aaa000000 aavavaa00 4fke5u400 op248j300 cik8lid00 448000000 "  #  !"#$%&'
+    "248884200 842224800 04lel4000 044v44000 00000cc48 000v00000 00000cc00 01248g000 "  # ()*+,-./
+    "ehjlphe00 4c4444e00 eh1248v00 v2421he00 26aiv2200 vgu11he00 68guhhe00 v12488800 "  # 01234567
+    "ehhehhe00 ehhf12c00 0cc0cc000 0cc0cc480 248g84200 00v0v0000 842124800 eh1240400 "  # 89:;<=>?
+    "eh1dlle00 ehhvhhh00 uhhuhhu00 ehggghe00 sihhhis00 vgguggv00 vgguggg00 ehgnhhf00 "  # @ABCDEFG
+    "hhhvhhh00 e44444e00 72222ic00 hikokih00 ggggggv00 hrllhhh00 hhpljhh00 ehhhhhe00 "  # HIJKLMNO
+    "uhhuggg00 ehhhlid00 uhhukih00 fgge11u00 v44444400 hhhhhhe00 hhhhha400 hhhllla00 "  # PQRSTUVW
+    "hha4ahh00 hha444400 v1248gv00 e88888e00 0g8421000 e22222e00 4ah000000 0000000v0 "  # XYZ[\]^_
+    "842000000 00e1fhf00 ggmphhu00 00egghe00 11djhhf00 00ehvge00 698s88800 00fhhhf1e "  # `abcdefg
+    "ggmphhh00 40c444e00 2062222ic ggikoki00 c44444e00 00qllll00 00mphhh00 00ehhhe00 "  # hijklmno
+    "00uhhhugg 00fhhhf11 00mpggg00 00fge1u00 88s889600 00hhhjd00 00hhha400 00hhlla00 "  # pqrstuvw
+    "00ha4ah00 00hhhhf1e 00v248v00 344844300 444444400 o44244o00 008l20000 "  # xyz{|}~
+)
+_UNKNOWN = "vhhhhhv00"  # a hollow box
+
+
+def _decode(words: list[str]) -> np.ndarray:
+    """Base-32 row words to a (len(words), 9, 5) float32 array of 0/1 coverage."""
+    rows = np.array([[int(c, 32) for c in w] for w in words], dtype=np.uint8)
+    bits = (rows[..., None] >> np.arange(GLYPH_W - 1, -1, -1, dtype=np.uint8)) & 1
+    return bits.astype(np.float32)
+
+
+# Index 0..94 is ASCII 32..126; index 95 is the box for everything else.
+_GLYPHS = _decode(_TABLE.split() + [_UNKNOWN])
+assert _GLYPHS.shape == (96, GLYPH_H, GLYPH_W)
+
+
+def _line_mask(line: str) -> np.ndarray:
+    """One line at scale 1: glyphs side by side with a blank column between them."""
+    if not line:
+        return np.zeros((GLYPH_H, 0), np.float32)
+    codes = np.array([ord(c) - 32 if 32 <= ord(c) <= 126 else 95 for c in line])
+    cells = np.zeros((len(line), GLYPH_H, ADVANCE), np.float32)
+    cells[:, :, :GLYPH_W] = _GLYPHS[codes]
+    return cells.transpose(1, 0, 2).reshape(GLYPH_H, -1)[:, :-1]
+
+
+def text_mask(text: str, scale: int = 1) -> np.ndarray:
+    """Coverage (0..1) of ``text`` as an (h, w) float32 array; ``\\n`` starts a new line.
+
+    Each font pixel becomes a ``scale`` x ``scale`` block. Width is that of the longest line;
+    a line is 9 pixels tall (descenders included) with one blank row between lines.
+    """
+    if scale < 1:
+        raise ValueError(f"scale must be at least 1, not {scale}")
+    lines = [_line_mask(line) for line in text.split("\n")]
+    width = max(m.shape[1] for m in lines)
+    mask = np.zeros((len(lines) * LINE_HEIGHT - 1, width), np.float32)
+    for i, m in enumerate(lines):
+        mask[i * LINE_HEIGHT : i * LINE_HEIGHT + GLYPH_H, : m.shape[1]] = m
+    if scale > 1:
+        mask = mask.repeat(scale, axis=0).repeat(scale, axis=1)
+    return mask
+
+
+def _blend(image: np.ndarray, alpha: np.ndarray, x: int, y: int, color: np.ndarray) -> None:
+    """Mix ``color`` into ``image``'s RGB at (x, y) by ``alpha``, clipped to the image."""
+    h, w = image.shape[:2]
+    x0, y0 = max(x, 0), max(y, 0)
+    x1, y1 = min(x + alpha.shape[1], w), min(y + alpha.shape[0], h)
+    if x0 >= x1 or y0 >= y1:
+        return
+    a = alpha[y0 - y : y1 - y, x0 - x : x1 - x, None]
+    region = image[y0:y1, x0:x1, :3]
+    region[...] = np.rint(region * (1.0 - a) + color * a).astype(np.uint8)
+
+
+def draw_text(
+    image: np.ndarray,
+    text: str,
+    x: int,
+    y: int,
+    color: tuple[int, int, int] = (255, 255, 255),
+    scale: int = 1,
+    shadow: bool = True,
+) -> None:
+    """Draw ``text`` in place on an (H, W, 3|4) uint8 image with its top-left corner at (x, y).
+
+    Anything outside the image is clipped, so labels may run off an edge. ``shadow`` first
+    draws the text in black one font pixel down and right, which keeps it legible on any
+    background. An alpha channel, if present, is left as it is.
+    """
+    if image.ndim != 3 or image.shape[2] not in (3, 4) or image.dtype != np.uint8:
+        raise ValueError(f"draw_text needs an (H, W, 3|4) uint8 image, not {image.dtype} {image.shape}")
+    mask = text_mask(text, scale)
+    if shadow:
+        _blend(image, mask, x + scale, y + scale, np.zeros(3, np.float32))
+    _blend(image, mask, x, y, np.asarray(color, np.float32))

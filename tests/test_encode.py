@@ -1,0 +1,279 @@
+"""Frame sinks through the real bundled ffmpeg: decode what was written and check it."""
+
+from __future__ import annotations
+
+import os
+import signal
+
+import imageio.v3 as iio
+import imageio_ffmpeg
+import numpy as np
+import pytest
+
+from bvhrender.encode import (YUV_MATRIX, YUV_OFFSET, _interrupts_held, check_writable, is_sequence,
+                              open_sink, output_kind, rgb_to_yuv420p)
+from bvhrender.errors import OutputError
+
+W, H = 64, 48
+
+
+def solid(color, channels=3) -> np.ndarray:
+    frame = np.empty((H, W, channels), np.uint8)
+    frame[...] = color if channels == 3 else (*color, 255)
+    return frame
+
+
+def decode(path) -> tuple[dict, list[np.ndarray]]:
+    """The first-frame metadata and every frame of a video, as (H, W, 3) arrays."""
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    w, h = meta["size"]
+    return meta, [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in reader]
+
+
+def listing(folder) -> list[str]:
+    return sorted(os.listdir(folder))
+
+
+# -- paths ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("path, kind", [
+    ("clip.mp4", "mp4"), ("a/b/CLIP.MP4", "mp4"), ("x.Gif", "gif"), ("still.png", "png"),
+    ("frames/%05d.png", "png"), ("f_%d.PNG", "png"),
+])
+def test_output_kind(path, kind):
+    assert output_kind(path) == kind
+
+
+@pytest.mark.parametrize("path", ["clip.avi", "clip", "clip.mp4.part", "frames/%s.png"])
+def test_output_kind_rejects(path):
+    with pytest.raises(OutputError) as e:
+        output_kind(path)
+    assert "\n" not in str(e.value)
+
+
+def test_unknown_extension_names_supported_ones():
+    with pytest.raises(OutputError, match=r"\.mp4, \.gif or \.png"):
+        output_kind("clip.webm")
+
+
+def test_is_sequence():
+    assert is_sequence("frames/%05d.png") and is_sequence("100%/f%d.png")  # only the name counts
+    assert not is_sequence("still.png") and not is_sequence("%d_%d.png")
+
+
+def test_check_writable(tmp_path):
+    check_writable(tmp_path / "ok.mp4")
+    with pytest.raises(OutputError, match="does not exist"):
+        check_writable(tmp_path / "missing" / "clip.mp4")
+    (tmp_path / "file").write_text("")
+    with pytest.raises(OutputError, match="does not exist"):
+        check_writable(tmp_path / "file" / "clip.mp4")
+    with pytest.raises(OutputError, match="is a folder"):
+        check_writable(tmp_path)
+    assert listing(tmp_path) == ["file"]  # the probe file is gone
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc")
+def test_check_writable_refuses_readonly_folder():
+    # /proc takes no new files even for root, unlike a chmod-ed folder.
+    with pytest.raises(OutputError, match="cannot write"):
+        check_writable("/proc/clip.mp4")
+
+
+def test_open_sink_rejects_bad_settings(tmp_path):
+    with pytest.raises(OutputError, match="even"):
+        open_sink(tmp_path / "odd.mp4", 63, 48, 30)
+    with pytest.raises(OutputError, match="preset"):
+        open_sink(tmp_path / "a.mp4", W, H, 30, preset="quick")
+    with pytest.raises(OutputError, match="takes"):
+        open_sink(tmp_path / "a.gif", W, H, 30, input_format="yuv420p")
+    with pytest.raises(OutputError, match="positive"):
+        open_sink(tmp_path / "a.mp4", W, H, 0)
+    assert listing(tmp_path) == []
+
+
+# -- MP4 ---------------------------------------------------------------------------------------
+def test_mp4_yuv420p_input_follows_the_documented_matrix(tmp_path):
+    out = tmp_path / "clip.mp4"
+    yuv = np.array([110.0, 100.0, 170.0])
+    frame = np.repeat(yuv.astype(np.uint8), [W * H, W * H // 4, W * H // 4])  # Y, U, V planes
+    with open_sink(out, W, H, 25) as sink:
+        assert sink.input_format == "yuv420p"
+        for _ in range(10):
+            sink.write(frame)
+    assert sink.frames_written == 10
+    meta, frames = decode(out)
+    assert meta["fps"] == 25 and meta["size"] == (W, H) and len(frames) == 10
+    expected = np.linalg.solve(YUV_MATRIX, yuv - YUV_OFFSET)  # ~ (193, 91, 48)
+    assert np.abs(frames[5].reshape(-1, 3).mean(axis=0) - expected).max() < 3
+    assert listing(tmp_path) == ["clip.mp4"]
+
+
+@pytest.mark.parametrize("fmt, channels", [("rgb24", 3), ("rgba", 4)])
+def test_mp4_rgb_input(tmp_path, fmt, channels):
+    out = tmp_path / "clip.mp4"
+    colors = [(30 + 20 * i, 200 - 15 * i, 90) for i in range(10)]
+    with open_sink(out, W, H, 30, input_format=fmt) as sink:
+        for c in colors:
+            sink.write(solid(c, channels))
+    meta, frames = decode(out)
+    assert meta["fps"] == 30 and meta["size"] == (W, H)
+    assert imageio_ffmpeg.count_frames_and_secs(str(out))[0] == 10
+    for got, want in zip(frames, colors):
+        assert np.abs(got.reshape(-1, 3).mean(axis=0) - want).max() < 4
+
+
+def test_mp4_reference_conversion_matches_ffmpeg(tmp_path):
+    """rgb_to_yuv420p (what the renderer must match) and ffmpeg's own conversion decode alike.
+
+    Only inside flat 16-pixel blocks: ffmpeg's chroma filter is wider than the 2x2 mean, so the
+    two differ near colour edges.
+    """
+    rng = np.random.default_rng(1)
+    blocks = rng.integers(0, 256, (H // 16, W // 16, 3), dtype=np.uint8)
+    frame = blocks.repeat(16, axis=0).repeat(16, axis=1)
+    inside = np.zeros((16, 16), bool)
+    inside[4:12, 4:12] = True
+    inside = np.tile(inside, (H // 16, W // 16))
+    decoded = []
+    for name, fmt, data in (("a.mp4", "rgb24", frame), ("b.mp4", "yuv420p", rgb_to_yuv420p(frame))):
+        with open_sink(tmp_path / name, W, H, 30, crf=0, input_format=fmt) as sink:
+            sink.write(data)
+        decoded.append(decode(tmp_path / name)[1][0].astype(int)[inside])
+    assert np.abs(decoded[0] - decoded[1]).max() <= 2
+    assert np.abs(decoded[1] - frame[inside]).max() <= 3
+
+
+def test_mp4_is_faststart_h264_yuv420p(tmp_path):
+    out = tmp_path / "clip.mp4"
+    with open_sink(out, W, H, 30) as sink:
+        for i in range(3):
+            sink.write(rgb_to_yuv420p(solid((i * 80, 0, 0))))
+    data = out.read_bytes()
+    assert data.index(b"moov") < data.index(b"mdat")
+    meta, _ = decode(out)
+    assert meta["codec"] == "h264" and meta["pix_fmt"].startswith("yuv420p")
+    assert b"crf=23.0" in data and b"subme=2" in data  # x264's own record: crf 23, veryfast
+
+
+# -- GIF and PNG -------------------------------------------------------------------------------
+def test_gif_loops_and_has_every_frame(tmp_path):
+    out = tmp_path / "clip.gif"
+    colors = [(250, 30, 30), (30, 250, 30), (30, 30, 250)] * 3
+    with open_sink(out, W, H, 10) as sink:
+        for c in colors:
+            sink.write(solid(c))
+    frames = iio.imread(out, index=None)
+    assert frames.shape[:3] == (9, H, W)
+    assert iio.immeta(out)["loop"] == 0
+    for got, want in zip(frames, colors):
+        assert np.abs(got[..., :3].reshape(-1, 3).mean(axis=0) - want).max() < 12
+
+
+def test_png_sequence(tmp_path):
+    (tmp_path / "frames").mkdir()
+    rng = np.random.default_rng(0)
+    frames = [rng.integers(0, 256, (H, W, 4), dtype=np.uint8) for _ in range(10)]
+    with open_sink(tmp_path / "frames" / "f_%03d.png", W, H, 30, input_format="rgba") as sink:
+        for f in frames:
+            sink.write(f)
+    assert listing(tmp_path / "frames") == [f"f_{i:03d}.png" for i in range(10)]
+    for i in (0, 9):
+        assert np.array_equal(iio.imread(tmp_path / "frames" / f"f_{i:03d}.png"), frames[i][..., :3])
+
+
+def test_single_png_takes_one_frame(tmp_path):
+    frame = solid((1, 2, 3))
+    with open_sink(tmp_path / "still.png", W, H, 30) as sink:
+        sink.write(frame)
+    assert np.array_equal(iio.imread(tmp_path / "still.png"), frame)
+    with pytest.raises(OutputError, match="%05d"):
+        with open_sink(tmp_path / "two.png", W, H, 30) as sink:
+            sink.write(frame)
+            sink.write(frame)
+    assert listing(tmp_path) == ["still.png"]
+
+
+def test_write_copies_the_callers_buffer(tmp_path):
+    buffer = np.zeros((H, W, 3), np.uint8)
+    with open_sink(tmp_path / "%d.png", W, H, 30) as sink:
+        for i in range(8):
+            buffer[...] = i * 30
+            sink.write(buffer)
+    for i in range(8):
+        assert (iio.imread(tmp_path / f"{i}.png") == i * 30).all()
+
+
+def test_wrong_frame_shape(tmp_path):
+    with open_sink(tmp_path / "clip.mp4", W, H, 30, input_format="rgb24") as sink:
+        with pytest.raises(ValueError, match="shape"):
+            sink.write(np.zeros((H, W, 4), np.uint8))
+        with pytest.raises(ValueError, match="bytes"):
+            sink.write(b"\0" * 10)
+        sink.write(solid((0, 0, 0)))
+    assert imageio_ffmpeg.count_frames_and_secs(str(tmp_path / "clip.mp4"))[0] == 1
+
+
+# -- atomicity and failures --------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["clip.mp4", "clip.gif"])
+@pytest.mark.parametrize("exc", [RuntimeError, KeyboardInterrupt])
+def test_failed_render_leaves_target_untouched(tmp_path, name, exc):
+    target = tmp_path / name
+    target.write_bytes(b"a good video from before")
+    with pytest.raises(exc):
+        with open_sink(target, W, H, 30, input_format="rgb24") as sink:
+            for i in range(5):
+                sink.write(solid((i, i, i)))
+            raise exc()
+    assert target.read_bytes() == b"a good video from before"
+    assert listing(tmp_path) == [name]
+
+
+@pytest.mark.parametrize("exc", [RuntimeError, KeyboardInterrupt])
+def test_failed_png_sequence_leaves_no_new_files(tmp_path, exc):
+    (tmp_path / "f_000.png").write_bytes(b"old frame")
+    with pytest.raises(exc):
+        with open_sink(tmp_path / "f_%03d.png", W, H, 30) as sink:
+            for _ in range(5):
+                sink.write(solid((9, 9, 9)))
+            raise exc()
+    assert listing(tmp_path) == ["f_000.png"]
+    assert (tmp_path / "f_000.png").read_bytes() == b"old frame"
+
+
+def test_a_second_ctrl_c_waits_until_clean_up_is_done():
+    finished = []
+    with pytest.raises(KeyboardInterrupt):
+        with _interrupts_held():
+            signal.raise_signal(signal.SIGINT)
+            finished.append(True)
+    assert finished
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_encoder_dying_mid_stream(tmp_path):
+    target = tmp_path / "clip.mp4"
+    target.write_bytes(b"old")
+    with pytest.raises(OutputError, match="ffmpeg could not write") as e:
+        with open_sink(target, W, H, 30) as sink:
+            sink.write(rgb_to_yuv420p(solid((5, 5, 5))))
+            sink._proc.kill()  # as if ffmpeg crashed or was killed
+            for _ in range(100):  # more than the pipe and the queue can hold
+                sink.write(bytes(W * H * 3 // 2))
+    assert "\n" not in str(e.value)
+    assert target.read_bytes() == b"old" and listing(tmp_path) == ["clip.mp4"]
+
+
+def test_encoder_failure_reports_ffmpeg_message(tmp_path):
+    with pytest.raises(OutputError, match=r"invalid width x height"):
+        with open_sink(tmp_path / "wide.mp4", 20000, 2, 30) as sink:
+            for _ in range(3):
+                sink.write(bytes(20000 * 2 * 3 // 2))
+    assert listing(tmp_path) == []
+
+
+def test_no_frames_is_an_error(tmp_path):
+    with pytest.raises(OutputError, match="no frames"):
+        with open_sink(tmp_path / "empty.mp4", W, H, 30):
+            pass
+    assert listing(tmp_path) == []
