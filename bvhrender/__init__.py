@@ -8,11 +8,10 @@
         ...
 """
 
-from typing import Any
-
 from .clip import Clip, load, loads
 from .errors import BVHError, BVHRenderError, OutputError, RenderError
 from .options import RenderOptions
+from .render import frames, render  # binds the functions over the submodule of the same name
 from .skeleton import Skeleton
 
 __version__ = "0.1.0"
@@ -21,11 +20,3 @@ __all__ = [
     "Skeleton", "frames", "load", "loads", "render",
 ]
 
-
-def __getattr__(name: str) -> Any:
-    # The renderer pulls in moderngl and the encoder; only pay for them when rendering.
-    if name in ("render", "frames"):
-        from . import render as _render
-
-        return getattr(_render, name)
-    raise AttributeError(f"module 'bvhrender' has no attribute {name!r}")
