@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import json
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -128,15 +129,15 @@ def cli() -> None:
 def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, positions: str, quiet: bool) -> None:
     """Render CLIPS (one or more .bvh files) to OUTPUT; the default command, so
     ``bvhrender clip.bvh -o clip.mp4`` needs no ``render``."""
-    from . import render
     from .clip import load
     from .encode import check_writable, output_kind
+    from .render import render
 
     output_kind(output)
     check_writable(output)
     started = time.perf_counter()
     loaded = [load(path, positions) for path in clips]
-    stats = render.render(loaded if len(loaded) > 1 else loaded[0], output, options, progress=False if quiet else None)
+    stats = render(loaded if len(loaded) > 1 else loaded[0], output, options, progress=False if quiet else None)
     if not quiet:
         click.echo(f"wrote {output}: {stats.frames} frames in {time.perf_counter() - started:.2f} s", err=True)
 
@@ -257,11 +258,17 @@ def sheet_command(clip: str, output: str, frames: str, every: str | None, column
     click.echo(f"wrote {output}: {width}x{height}", err=True)
 
 
+def _raise_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> None:
     """Entry point: run the command line, one line on stderr for any error."""
     args = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in args
     args = [a for a in args if a != "--debug"]
+    # A job scheduler's SIGTERM unwinds like Ctrl-C, so sinks remove their temporary files.
+    signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
         cli.main(args=args, prog_name="bvhrender", standalone_mode=False)
     except click.exceptions.Exit as e:
