@@ -194,11 +194,21 @@ class Sink:
         except OSError as e:
             self._remove_temp()
             raise OutputError(f"cannot start ffmpeg ({args[0]}): {e.strerror}") from None
-        self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=_QUEUE_FRAMES)
-        self._writer = threading.Thread(target=self._feed, name="bvhrender-encode", daemon=True)
-        self._reader = threading.Thread(target=self._drain, name="bvhrender-ffmpeg-log", daemon=True)
-        self._writer.start()
-        self._reader.start()
+        except BaseException:
+            self._remove_temp()
+            raise
+        try:
+            self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=_QUEUE_FRAMES)
+            self._writer = threading.Thread(target=self._feed, name="bvhrender-encode", daemon=True)
+            self._reader = threading.Thread(target=self._drain, name="bvhrender-ffmpeg-log", daemon=True)
+            self._writer.start()
+            self._reader.start()
+        except BaseException:  # Ctrl-C before the caller's `with` owns us: nobody else cleans up
+            with _interrupts_held():
+                self._proc.kill()
+                self._proc.wait()
+                self._remove_temp()
+            raise
 
     # -- caller side ------------------------------------------------------------------------
     def write(self, frame: np.ndarray | bytes | bytearray | memoryview) -> None:
