@@ -49,11 +49,12 @@ def synthetic_clip(num_frames: int, num_joints: int, seed: int = 0) -> Clip:
 
 
 def main() -> None:
-    print("== parse + FK (all frames, world positions), best of 5 ==")
+    print("== parse + FK of the longest real captures (all frames, world positions), best of 5 ==")
     if SHARED.is_dir():
-        files = sorted(SHARED.glob("*.bvh"), key=lambda p: p.stat().st_size, reverse=True)[:3]
-        for path in files:
-            clip = bvhrender.load(path)
+        clips = {path: bvhrender.load(path) for path in SHARED.glob("*.bvh")}
+        longest = sorted(clips, key=lambda p: (len(clips[p]), p.stat().st_size), reverse=True)[:3]
+        for path in longest:
+            clip = clips[path]
             parse = best_of(lambda: bvhrender.load(path))
             fk = best_of(clip.world_positions)
             print(f"{path.name:45s} {clip.num_frames:5d} frames x {len(clip.names):3d} points: "
@@ -62,7 +63,7 @@ def main() -> None:
         print(f"(no corpus at {SHARED})")
     clip = synthetic_clip(100_000, 60)
     fk = best_of(clip.world_positions, repeat=3)
-    print(f"synthetic 100,000 frames x 60 joints: FK {fk:.2f} s ({fk / 100:.2f} ms per 1,000 frames)")
+    print(f"synthetic 100,000 frames x 60 joints: FK {fk:.2f} s ({fk * 1e3 / 100:.1f} ms per 1,000 frames)")
     resample = best_of(lambda: clip[:10_000].resample(60.0), repeat=3)
     print(f"resample 10,000 frames 120 -> 60 fps (slerp): {resample * 1e3:.0f} ms")
 
