@@ -1,0 +1,243 @@
+"""Rendering speed and memory, printed (``make bench``; never a pass/fail test).
+
+For a real 1,000+-frame capture at 640x480 and 1280x720, interleaved and repeated because the
+machine is noisy: frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only
+(the same frames pre-rendered, rgb24 through the same x264 settings), end to end, the ratio
+end-to-end / encode-only, and end to end with ``--camera follow``. Then a faithful minimal
+matplotlib 3-D animation (skipped when matplotlib is missing), the time of a 10-frame clip from
+process start, and peak memory for a 100,000-frame 60-joint synthetic clip.
+
+    python bench/bench_render.py [--repeats 3] [--memory-frames 100000] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CAPTURE = ROOT.parent / "shared" / "bvh" / "pymo_emotional_walk_120fps_xyz.bvh"
+FALLBACK = ROOT / "fixtures" / "bvhtoolbox_walk01_sci_e007.bvh"
+SIZES = ((640, 480), (1280, 720))
+
+
+def _modules():
+    # the module, not the package's render() function of the same name
+    render = importlib.import_module("bvhrender.render")
+    from bvhrender import encode, gl
+    from bvhrender.clip import load
+    from bvhrender.options import RenderOptions
+
+    return render, encode, gl, load, RenderOptions
+
+
+def render_only(clip, opts, renderer) -> float:
+    render, *_ = _modules()
+    sc = render._Scene(render._clips(clip, opts), opts)
+    renderer.resize(opts.width, opts.height, opts.msaa)
+    start = time.perf_counter()
+    for _, tiles, labels in sc.frames():
+        renderer.draw(tiles, labels, still=sc.still)
+        renderer.yuv420p()
+    return sc.length / (time.perf_counter() - start)
+
+
+def encode_only(images, width, height, fps, out) -> float:
+    _, encode, *_ = _modules()
+    start = time.perf_counter()
+    with encode.open_sink(out, width, height, fps, input_format="rgb24") as sink:
+        for im in images:
+            sink.write(im)
+    return len(images) / (time.perf_counter() - start)
+
+
+def end_to_end(clip, opts, renderer, out) -> float:
+    render, *_ = _modules()
+    stats = render.render(clip, out, opts, renderer=renderer, progress=False)
+    return stats.frames / stats.seconds
+
+
+def _chains(parents: np.ndarray) -> list[list[int]]:
+    """Kinematic chains as research plotting code draws them: a new line at every branch."""
+    children: dict[int, list[int]] = {}
+    for i, p in enumerate(parents):
+        children.setdefault(int(p), []).append(i)
+    chains, stack = [], [(r, None) for r in children.get(-1, [])]
+    while stack:
+        node, parent = stack.pop()
+        chain = [parent, node] if parent is not None else [node]
+        while len(children.get(chain[-1], [])) == 1:
+            chain.append(children[chain[-1]][0])
+        chains.append(chain)
+        stack.extend((c, chain[-1]) for c in children.get(chain[-1], []))
+    return chains
+
+
+def matplotlib_fps(clip, width, height, out, frames=240) -> float | None:
+    """A minimal plot_3d_motion: per frame clear a 3-D axes, draw the floor, the root path and one
+    line per kinematic chain, render the canvas, and pipe it through the same x264 sink."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+    except ImportError:
+        print("matplotlib not installed: skipping its comparison (pip install matplotlib)")
+        return None
+    _, encode, *_ = _modules()
+    pos = clip.world_positions(slice(0, frames))
+    lo, hi = pos.min(axis=(0, 1)), pos.max(axis=(0, 1))
+    chains = _chains(clip.parents)
+    colors = ["red", "blue", "black", "darkred", "darkblue"]
+    fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
+    ax = fig.add_subplot(111, projection="3d")
+    start = time.perf_counter()
+    with encode.open_sink(out, width, height, clip.fps, input_format="rgb24") as sink:
+        for f in range(len(pos)):
+            ax.clear()
+            ax.set_xlim(lo[0], hi[0])
+            ax.set_ylim(lo[2], hi[2])
+            ax.set_zlim(lo[1], hi[1])
+            ax.view_init(elev=20, azim=-60)
+            ax.grid(False)
+            ax.set_axis_off()
+            floor = [[lo[0], lo[2], lo[1]], [lo[0], hi[2], lo[1]], [hi[0], hi[2], lo[1]], [hi[0], lo[2], lo[1]]]
+            ax.add_collection3d(Poly3DCollection([floor], facecolor=(0.5, 0.5, 0.5, 0.5)))
+            ax.plot3D(pos[: f + 1, 0, 0], pos[: f + 1, 0, 2], np.full(f + 1, lo[1]), linewidth=1.0, color="blue")
+            for i, chain in enumerate(chains):
+                p = pos[f, chain]
+                ax.plot3D(p[:, 0], p[:, 2], p[:, 1], linewidth=4.0 if i < 5 else 2.0, color=colors[i % len(colors)])
+            fig.canvas.draw()
+            sink.write(np.asarray(fig.canvas.buffer_rgba())[:, :, :3])
+    plt.close(fig)
+    return len(pos) / (time.perf_counter() - start)
+
+
+def ten_frames_from_start(path: Path, out: str) -> float:
+    code = (
+        "import importlib; from bvhrender.clip import load; "
+        "importlib.import_module('bvhrender.render').render("
+        f"load({str(path)!r})[:10], {out!r}, width=640, height=480, progress=False)"
+    )
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True)
+    return time.perf_counter() - start
+
+
+def synthetic_clip(frames: int, joints: int):
+    """A 60-joint tree (five limbs off a root, all ZXY) swinging sinusoidally."""
+    from bvhrender.clip import Clip
+    from bvhrender.skeleton import Skeleton
+
+    names, parents, offsets, channels = ["Hips"], [-1], [(0.0, 90.0, 0.0)], [("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")]
+    limbs = 5
+    per = (joints - 1) // limbs
+    for limb in range(limbs):
+        angle = 2 * np.pi * limb / limbs
+        prev = 0
+        for k in range(per):
+            names.append(f"Limb{limb}_{k}")
+            parents.append(prev)
+            offsets.append((8 * np.cos(angle), 8 * np.sin(angle), 0.0))
+            channels.append(("Zrotation", "Xrotation", "Yrotation"))
+            prev = len(names) - 1
+    n = len(names)
+    index = np.cumsum([0] + [len(c) for c in channels[:-1]])
+    skel = Skeleton(tuple(names), np.array(parents, np.int64), np.array(offsets), np.zeros(n, bool),
+                    tuple(channels), index.astype(np.int64))
+    t = np.arange(frames)[:, None] / 60.0
+    phase = np.arange(skel.num_channels)[None, :]
+    motion = 10 * np.sin(t * 2.0 + phase)
+    motion[:, 0] = t[:, 0] * 50.0  # walk along X
+    motion[:, 1] = 90.0
+    return Clip(skel, motion, 1 / 60.0, source="synthetic")
+
+
+def memory_child(frames: int, out: str) -> None:
+    render, *_ = _modules()
+    clip = synthetic_clip(frames, 60)
+    stats = render.render(clip, out, width=320, height=240, progress=False)
+    # VmHWM, not getrusage: Linux carries ru_maxrss over fork and exec from the parent
+    peak = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM")) / 1024
+    print(f"{stats.frames} {stats.seconds:.1f} {peak:.0f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--memory-frames", type=int, default=100_000)
+    ap.add_argument("--quick", action="store_true", help="one repeat, 640x480 only, 20,000-frame memory clip")
+    ap.add_argument("--memory-child", type=int, help=argparse.SUPPRESS)
+    ap.add_argument("--out", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.memory_child:
+        memory_child(args.memory_child, args.out)
+        return
+    render, encode, gl, load, RenderOptions = _modules()
+    sizes = SIZES[:1] if args.quick else SIZES
+    repeats = 1 if args.quick else args.repeats
+    mem_frames = 20_000 if args.quick else args.memory_frames
+
+    path = CAPTURE if CAPTURE.is_file() else FALLBACK
+    clip = load(path)
+    print(f"capture: {path.name}, {len(clip)} frames at {clip.fps:g} fps, {len(clip.names)} points; "
+          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}")
+    tmp = tempfile.mkdtemp(prefix="bvhrender-bench-")
+    out = os.path.join(tmp, "out.mp4")
+    renderer = gl.Renderer(*sizes[0])
+    print(f"GL: {renderer.ctx.info['GL_RENDERER']}")
+    images = {}
+    for w, h in sizes:
+        images[(w, h)] = list(render.frames(clip, RenderOptions(width=w, height=h), renderer=renderer))
+
+    results: dict[tuple, dict[str, list[float]]] = {s: {} for s in sizes}
+    for rep in range(repeats):
+        for w, h in sizes:
+            opts = RenderOptions(width=w, height=h)
+            r = results[(w, h)]
+            r.setdefault("render-only", []).append(render_only(clip, opts, renderer))
+            r.setdefault("encode-only", []).append(encode_only(images[(w, h)], w, h, clip.fps, out))
+            r.setdefault("end-to-end", []).append(end_to_end(clip, opts, renderer, out))
+            r.setdefault("follow end-to-end", []).append(end_to_end(clip, opts.replace(camera="follow"), renderer, out))
+            r.setdefault("follow render-only", []).append(render_only(clip, opts.replace(camera="follow"), renderer))
+    del images
+    print(f"\nframes/s, median of {repeats} interleaved runs (min-max):")
+    for (w, h), r in results.items():
+        print(f"  {w}x{h}")
+        for name, vals in r.items():
+            print(f"    {name:20s} {statistics.median(vals):7.0f}   ({min(vals):.0f}-{max(vals):.0f})")
+        ratios = [a / b for a, b in zip(r["end-to-end"], r["encode-only"])]
+        follow = [a / b for a, b in zip(r["follow end-to-end"], r["encode-only"])]
+        print(f"    {'ratio e2e/encode':20s} {statistics.median(ratios):7.2f}   (target >= 0.85)")
+        print(f"    {'ratio follow/encode':20s} {statistics.median(follow):7.2f}")
+    renderer.release()
+
+    mpl = matplotlib_fps(clip, 640, 480, out)
+    if mpl:
+        e2e = statistics.median(results[(640, 480)]["end-to-end"])
+        print(f"\nmatplotlib 3-D animation 640x480: {mpl:.0f} frames/s; bvhrender is {e2e / mpl:.1f}x (target >= 4x of ~55)")
+
+    times = [ten_frames_from_start(FALLBACK, out) for _ in range(5)]
+    print(f"\n10-frame clip from process start: median {statistics.median(times):.2f} s, "
+          f"best {min(times):.2f} s (target < 0.5 s)")
+
+    child = subprocess.run([sys.executable, __file__, "--memory-child", str(mem_frames), "--out", out],
+                           check=True, capture_output=True, text=True)
+    frames, seconds, peak = child.stdout.split()
+    print(f"\npeak memory (RSS of the Python process) rendering a {int(frames):,}-frame 60-joint clip "
+          f"at 320x240: {peak} MB in {seconds} s (target < 400 MB; the (F, C) motion array alone is "
+          f"{mem_frames * 183 * 8 / 2**20:.0f} MB)")
+
+
+if __name__ == "__main__":
+    main()

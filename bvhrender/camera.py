@@ -1,0 +1,236 @@
+"""Framing: where the camera stands, from the clip's own extent, so units never matter.
+
+Pure NumPy. Conventions: the up axis is world +Y or +Z; "front" is the side the figure faces
+(+Z for Y-up, -Y for Z-up unless the figure says otherwise); azimuth turns about the up axis
+from the front towards the figure's left, elevation lifts above the horizon. Matrices act on
+column vectors; the projection flips Y so image row 0 is the top of the picture as GL reads it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from functools import cached_property
+
+import numpy as np
+
+UP = {"y": np.array([0.0, 1.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
+FRONT = {"y": np.array([0.0, 0.0, 1.0]), "z": np.array([0.0, -1.0, 0.0])}
+# (azimuth, elevation) in degrees for each --view; None is the three-quarter default.
+VIEW_ANGLES = {None: (35.0, 16.0), "front": (0.0, 8.0), "side": (90.0, 8.0), "top": (0.0, 90.0)}
+FOV_Y = 30.0  # degrees: long enough a lens to keep perspective gentle
+MARGIN = 0.88  # share of the half-frame the subject may fill
+
+
+@dataclass(frozen=True, eq=False)
+class Camera:
+    """A perspective pin-hole: eye, target, screen-up, vertical field of view, aspect, clip planes.
+
+    Its matrices are computed once (the renderer asks for them several times a frame)."""
+
+    eye: np.ndarray
+    target: np.ndarray
+    up: np.ndarray
+    aspect: float
+    near: float
+    far: float
+    fov_y: float = FOV_Y
+
+    def view(self) -> np.ndarray:
+        """World to camera (4, 4): camera looks down its -Z, +Y up on screen."""
+        return self._view
+
+    def projection(self, flip_y: bool = True) -> np.ndarray:
+        """Camera to clip (4, 4), GL depth range; ``flip_y`` puts the picture's top in row 0."""
+        if flip_y:
+            return self._projection
+        p = self._projection.copy()
+        p[1, 1] = -p[1, 1]
+        return p
+
+    @cached_property
+    def _view(self) -> np.ndarray:
+        f = self.target - self.eye
+        f = f / np.linalg.norm(f)
+        r = np.cross(f, self.up)
+        r = r / np.linalg.norm(r)
+        u = np.cross(r, f)
+        m = np.eye(4)
+        m[0, :3], m[1, :3], m[2, :3] = r, u, -f
+        m[:3, 3] = -m[:3, :3] @ self.eye
+        m.flags.writeable = False
+        return m
+
+    @cached_property
+    def _projection(self) -> np.ndarray:
+        t = 1.0 / math.tan(math.radians(self.fov_y) / 2)
+        n, f = self.near, self.far
+        p = np.zeros((4, 4))
+        p[0, 0] = t / self.aspect
+        p[1, 1] = -t
+        p[2, 2] = (f + n) / (n - f)
+        p[2, 3] = 2 * f * n / (n - f)
+        p[3, 2] = -1.0
+        p.flags.writeable = False
+        return p
+
+    def shifted(self, delta: np.ndarray) -> "Camera":
+        """The same camera moved by ``delta`` (eye and target together)."""
+        return replace(self, eye=self.eye + delta, target=self.target + delta)
+
+    def project(self, points: np.ndarray, width: int, height: int) -> np.ndarray:
+        """(..., 3) world points to (..., 3): pixel x, pixel y from the top, distance along the view."""
+        view = self.view()
+        p = np.asarray(points, float) @ view[:3, :3].T + view[:3, 3]
+        proj = self.projection()
+        depth = -p[..., 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = proj[0, 0] * p[..., 0] / depth
+            y = proj[1, 1] * p[..., 1] / depth
+        return np.stack([(x + 1) * width / 2, (y + 1) * height / 2, depth], axis=-1)
+
+
+@dataclass(frozen=True)
+class Rig:
+    """The camera for every frame: a base camera plus, for ``follow``, a per-frame shift."""
+
+    base: Camera
+    track: np.ndarray | None = None  # (F, 3) shift per frame; None: the camera stands still
+
+    @property
+    def still(self) -> bool:
+        return self.track is None
+
+    def at(self, frame: int) -> Camera:
+        if self.track is None:
+            return self.base
+        return self.base.shifted(self.track[min(frame, len(self.track) - 1)])
+
+
+def orbit(up_axis: str, azimuth: float, elevation: float, front: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Unit direction from the target to the eye and the screen-up vector for these angles.
+
+    Screen-up is the derivative of the direction by elevation, so it stays defined (and
+    continuous) straight overhead.
+    """
+    up = UP[up_axis]
+    f = FRONT[up_axis] if front is None else front
+    left = np.cross(up, f)
+    az, el = math.radians(azimuth), math.radians(elevation)
+    h = math.cos(az) * f + math.sin(az) * left
+    d = math.cos(el) * h + math.sin(el) * up
+    screen_up = -math.sin(el) * h + math.cos(el) * up
+    return d, screen_up
+
+
+def box_corners(boxes: np.ndarray) -> np.ndarray:
+    """The 8 corners of each (..., 2, 3) min/max box, as (K, 3) points."""
+    b = np.asarray(boxes, float).reshape(-1, 2, 3)
+    pick = np.array([[i, j, k] for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+    return b[:, pick, np.arange(3)].reshape(-1, 3)
+
+
+def frame_points(points: np.ndarray, d: np.ndarray, screen_up: np.ndarray, aspect: float,
+                 distance: float | None = None, fov_y: float = FOV_Y, margin: float = MARGIN) -> tuple[np.ndarray, float]:
+    """Target and distance along ``d`` that keep every point (K, 3) inside the frame, as close as possible.
+
+    A point at camera-space (x, y) and depth D - z is inside when |x - ox| <= tx (D - z), with
+    ox the target's sideways shift; such an ox exists iff max(x - tx (D - z)) <= min(x + tx (D - z)).
+    Both sides move monotonically with D, so the least D is found by bisection; the target then
+    sits mid-way in the feasible shifts, centring the subject.
+    """
+    pts = np.asarray(points, float)
+    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    rel = pts - centre
+    right = np.cross(-d, screen_up)
+    x, y, z = rel @ right, rel @ screen_up, rel @ d
+    ty = math.tan(math.radians(fov_y) / 2) * margin
+    tx = ty * aspect
+
+    def slack(dist: float) -> float:
+        depth = dist - z
+        return min(np.min(x + tx * depth) - np.max(x - tx * depth), np.min(y + ty * depth) - np.max(y - ty * depth))
+
+    if distance is None:
+        extent = float(np.ptp(pts, axis=0).max()) or 1.0
+        lo, hi = float(z.max()), float(z.max()) + extent / min(tx, ty) + extent
+        while slack(hi) < 0:
+            hi *= 2
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if slack(mid) >= 0 else (mid, hi)
+        distance = hi
+    depth = distance - z
+    ox = 0.5 * (np.min(x + tx * depth) + np.max(x - tx * depth))
+    oy = 0.5 * (np.min(y + ty * depth) + np.max(y - ty * depth))
+    return centre + ox * right + oy * screen_up, float(distance)
+
+
+def facing(left_points: np.ndarray, right_points: np.ndarray, up_axis: str) -> np.ndarray | None:
+    """The horizontal direction a figure faces, from where its left and right joints are.
+
+    ``left_points``/``right_points``: (K, 3) positions of the joints named left and right in one
+    pose. Facing = left x up (a figure facing +Z with +Y up has its left at +X). None when the
+    names say nothing or the sides coincide.
+    """
+    if len(left_points) == 0 or len(right_points) == 0:
+        return None
+    up = UP[up_axis]
+    side = left_points.mean(axis=0) - right_points.mean(axis=0)
+    side -= up * (side @ up)
+    n = np.linalg.norm(side)
+    if not n > 1e-9:
+        return None
+    f = np.cross(side / n, up)
+    return f / np.linalg.norm(f)
+
+
+def make_rig(
+    kind: str,
+    points: np.ndarray,
+    up_axis: str,
+    aspect: float,
+    *,
+    azimuth: float | None = None,
+    elevation: float | None = None,
+    distance: float | None = None,
+    view: str | None = None,
+    front: np.ndarray | None = None,
+    track: np.ndarray | None = None,
+) -> Rig:
+    """The camera rig for ``--camera fit|follow|fixed``.
+
+    ``points`` (K, 3) must all stay in the picture: the corners of every frame's box (padded by
+    the drawn radius) for ``fit`` and ``fixed``; for ``follow`` the same relative to each frame's
+    ``track`` point (F, 3), the smoothed ground path the camera rides along, so the ground scrolls.
+    """
+    default_az, default_el = VIEW_ANGLES[view]
+    az = default_az if azimuth is None else azimuth
+    el = default_el if elevation is None else elevation
+    el = max(-89.0, min(90.0, el))
+    d, screen_up = orbit(up_axis, az, el, front)
+    pts = np.asarray(points, float)
+    size = float(np.linalg.norm(np.ptp(pts, axis=0))) or 1.0
+    if distance is not None and distance <= 0:
+        raise ValueError(f"distance must be positive, got {distance}")
+    target, dist = frame_points(pts, d, screen_up, aspect, distance)
+    reach = size * 4 + dist  # as far as the fogged floor is worth drawing
+    cam = Camera(target + d * dist, target, screen_up, aspect, near=max(dist - size, dist * 0.02), far=dist + reach)
+    return Rig(cam, np.asarray(track, float) if kind == "follow" else None)
+
+
+def smooth_track(root: np.ndarray, up_axis: str, window: int) -> np.ndarray:
+    """The root's ground-plane path (F, 3) smoothed by two passes of a centred moving average.
+
+    Two box filters make a triangle filter: no lag (it is centred, computed ahead of time), and
+    steps and foot sway are averaged out so the camera glides. The up component is zeroed: the
+    camera keeps its height, only the ground scrolls.
+    """
+    up = UP[up_axis]
+    path = root - np.outer(root @ up, up)
+    half = max(1, window // 2)
+    for _ in range(2):
+        padded = np.concatenate([np.repeat(path[:1], half, 0), path, np.repeat(path[-1:], half, 0)])
+        csum = np.cumsum(np.concatenate([np.zeros((1, 3)), padded]), axis=0)
+        path = (csum[2 * half + 1 :] - csum[: -2 * half - 1]) / (2 * half + 1)
+    return path

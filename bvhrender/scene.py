@@ -1,0 +1,203 @@
+"""What is drawn, as NumPy arrays: capsule instances per frame, their colours, the ground.
+
+Every drawn thing is a capsule from point ``a`` to point ``b`` with a radius (a sphere is a
+capsule with ``a == b``), so one instanced draw covers a whole figure and back-to-front order
+holds between joints and bones alike. One instance row is 12 float32s::
+
+    a.xyz, radius,  b.xyz, depth bias,  r, g, b, 1
+
+Radii scale with the figure (``figure_size``), so file units never matter; a thin bone keeps its
+joint balls no thicker than itself, so fingers stay fingers.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import UP
+
+ROW = 12  # float32s per instance
+LEFT, CENTRE, RIGHT = 1, 0, -1
+
+# Depth priority where shapes coincide (a ball around a bone end, two bones meeting): the
+# higher wins, in units of the shape's own radius. Joints, then centre bones, then side bones.
+BIAS = {"joint": 0.30, "centre": 0.15, "side": 0.0}
+
+# Radii as fractions of the figure size, per style: (joint ball, bone).
+RADII = {
+    "bones": (0.017, 0.011),
+    "points": (0.020, 0.0),
+    "sticks": (0.0, 0.0045),
+    "points+sticks": (0.016, 0.0045),
+}
+
+_TOKEN_SPLIT = re.compile(r"[\s_.\-:|]+")
+_CAMEL_SIDE = re.compile(r"^([lrLR])(?=[A-Z])")  # lShldr, rThigh, LHipJoint, RKnee (not Root)
+
+
+def side_of(name: str) -> int:
+    """LEFT, RIGHT or CENTRE from a joint name, the way exporters spell it.
+
+    ``LeftArm``, ``mixamorig:RightHand``, ``L_Hip``, ``hip_R``, ``thigh.L``, ``lShldr``,
+    ``RHipJoint`` — case-insensitive for whole words, case-sensitive for the one-letter camel
+    prefix so that ``Root`` or ``LowerBack`` stay centre.
+    """
+    base = name.rsplit(":", 1)[-1]  # drop a namespace such as "mixamorig:"
+    low = base.lower()
+    if "left" in low:
+        return LEFT
+    if "right" in low:
+        return RIGHT
+    tokens = [t.lower() for t in _TOKEN_SPLIT.split(base) if t]
+    if len(tokens) > 1:
+        for t in (tokens[0], tokens[-1]):
+            if t == "l":
+                return LEFT
+            if t == "r":
+                return RIGHT
+    m = _CAMEL_SIDE.match(base)
+    if m:
+        return LEFT if m.group(1) in "lL" else RIGHT
+    return CENTRE
+
+
+def sides(names: tuple[str, ...] | list[str], parents: np.ndarray) -> np.ndarray:
+    """Side of every point; a point whose name says nothing takes its parent's (End Sites, fingers)."""
+    out = np.zeros(len(names), np.int64)
+    for i, name in enumerate(names):
+        s = side_of(name)
+        out[i] = s if s != CENTRE or parents[i] < 0 else out[parents[i]]
+    return out
+
+
+def tints(color: tuple[float, float, float]) -> dict[int, np.ndarray]:
+    """Base colour for centre, cool for left, warm for right: sides read at a glance."""
+    base = np.asarray(color, float)
+    cool, warm = np.array([0.30, 0.58, 0.98]), np.array([0.98, 0.45, 0.30])
+    return {CENTRE: base, LEFT: 0.45 * base + 0.55 * cool, RIGHT: 0.45 * base + 0.55 * warm}
+
+
+def figure_size(extents: np.ndarray) -> float:
+    """One length for the figure: the diagonal of its typical per-frame box."""
+    return float(np.linalg.norm(extents)) or 1.0
+
+
+@dataclass(frozen=True)
+class Figure:
+    """The static part of one skeleton's drawing: which points each instance joins, and how."""
+
+    a: np.ndarray  # (M,) point index
+    b: np.ndarray  # (M,) point index (== a for a ball)
+    static: np.ndarray  # (M, ROW) float32 with radius, bias and colour filled in
+    max_radius: float
+
+    def __len__(self) -> int:
+        return len(self.a)
+
+
+def build_figure(
+    parents: np.ndarray,
+    is_end_site: np.ndarray,
+    side: np.ndarray,
+    rest: np.ndarray,
+    style: str,
+    size: float,
+    color: tuple[float, float, float],
+) -> Figure:
+    """Instances for one skeleton in ``style``.
+
+    Bones join each point to its parent, roots' children included; bones of zero length in
+    ``rest`` (a typical pose) are dropped. Balls sit on joints, not End Sites (a bone's
+    rounded end already closes it), except in ``points``, where every point is a ball.
+    """
+    parents = np.asarray(parents)
+    n = len(parents)
+    r_joint, r_bone = (f * size for f in RADII[style])
+    child = np.flatnonzero(parents >= 0)
+    length = np.linalg.norm(rest[child] - rest[parents[child]], axis=1) if len(child) else np.zeros(0)
+    keep = length > 1e-4 * size
+    child, length = child[keep], length[keep]
+    colors = tints(color)
+
+    rows, a_idx, b_idx = [], [], []
+    if r_bone > 0:
+        # A short bone gets thinner, never fatter than a third of its length.
+        radius = np.minimum(r_bone, length / 3)
+        for c, r in zip(child, radius):
+            kind = "centre" if side[c] == CENTRE else "side"
+            rows.append((r, BIAS[kind], colors[int(side[c])]))
+            a_idx.append(parents[c])
+            b_idx.append(c)
+    if r_joint > 0:
+        # A ball is no wider than half the longest bone at it, so finger joints stay slim.
+        longest = np.zeros(n)
+        np.maximum.at(longest, child, length)
+        np.maximum.at(longest, parents[child], length)
+        balls = np.arange(n) if style == "points" else np.flatnonzero(~np.asarray(is_end_site))
+        for j in balls:
+            r = min(r_joint, 0.5 * longest[j]) if longest[j] > 0 else r_joint
+            rows.append((r, BIAS["joint"], colors[int(side[j])]))
+            a_idx.append(j)
+            b_idx.append(j)
+
+    static = np.zeros((len(rows), ROW), np.float32)
+    for k, (r, bias, col) in enumerate(rows):
+        static[k, 3] = r
+        static[k, 7] = bias * r
+        static[k, 8:11] = col
+        static[k, 11] = 1.0
+    max_radius = float(static[:, 3].max()) if len(rows) else 0.0
+    return Figure(np.asarray(a_idx, np.int64), np.asarray(b_idx, np.int64), static, max_radius)
+
+
+def instances(figure: Figure, positions: np.ndarray) -> np.ndarray:
+    """(F, M, ROW) float32 instance rows for positions (F, N, 3)."""
+    out = np.broadcast_to(figure.static, (len(positions),) + figure.static.shape).copy()
+    out[:, :, 0:3] = positions[:, figure.a]
+    out[:, :, 4:7] = positions[:, figure.b]
+    return out
+
+
+def back_to_front(rows: np.ndarray, eye: np.ndarray | list[np.ndarray]) -> np.ndarray:
+    """Rows (F, M, ROW) sorted farthest first from ``eye`` (one (3,) or one per frame), so each
+    shape's soft edge blends over what lies behind it."""
+    mid = 0.5 * (rows[:, :, 0:3] + rows[:, :, 4:7])
+    eye = np.asarray(eye, np.float32).reshape(-1, 1, 3)
+    dist = np.einsum("fmk,fmk->fm", mid - eye, mid - eye)
+    order = np.argsort(-dist, axis=1)
+    return np.take_along_axis(rows, order[:, :, None], axis=1)
+
+
+# Soft shadows straight down (gl.py draws them, render.py bounds them): parts higher than
+# SHADOW_HEIGHT x figure size cast none; the shadow's reach grows with height.
+SHADOW_HEIGHT = 0.35
+SHADOW_SPREAD = 0.30
+SHADOW_BASE = 0.02
+
+
+def shadow_reach(radius: np.ndarray, height: np.ndarray, size: float) -> np.ndarray:
+    """How far from its axis a capsule's shadow reaches on the floor (as shadow.vert.glsl)."""
+    return radius + SHADOW_SPREAD * np.clip(height, 0, SHADOW_HEIGHT * size) + SHADOW_BASE * size
+
+
+def ground_height(lowest: float, radius: float) -> float:
+    """The floor: under the lowest point of the whole clip by the drawn radius there, so feet rest on it."""
+    return lowest - radius
+
+
+def grid_spacing(size: float) -> float:
+    """A round grid step (1, 2 or 5 times a power of ten) near a quarter of the figure's size."""
+    target = size / 4
+    exp = np.floor(np.log10(target))
+    for m in (1, 2, 5, 10):
+        if m * 10**exp >= target * 0.7:
+            return float(m * 10**exp)
+    return float(10 ** (exp + 1))
+
+
+def up_height(points: np.ndarray, up_axis: str) -> np.ndarray:
+    """Height of points along the up axis."""
+    return np.asarray(points) @ UP[up_axis]

@@ -1,0 +1,85 @@
+#version 330
+// Ray-cast capsule: exact surface and depth; the soft edge is the coverage of a one-pixel
+// footprint, from the ray's closest approach to the axis (distance to the silhouette).
+uniform vec2 u_proj;
+uniform vec4 u_viewport;
+uniform vec2 u_depth;        // P[2][2], P[2][3]: camera z to clip z
+uniform vec3 u_light;        // towards the key light, camera space
+uniform vec3 u_up_cam;       // world up in camera space
+uniform vec3 u_bg;
+uniform vec2 u_fog;          // distance where depth haze starts, and where it is full
+flat in vec3 v_a;
+flat in vec3 v_b;
+flat in float v_r;
+flat in float v_bias;
+flat in vec3 v_color;
+out vec4 f_color;
+
+// Nearest hit of the ray t * rd with the capsule, or -1.
+float hit_capsule(vec3 rd, vec3 a, vec3 b, float r) {
+    vec3 ba = b - a;
+    vec3 oa = -a;
+    float baba = dot(ba, ba);
+    float bard = dot(ba, rd);
+    float baoa = dot(ba, oa);
+    float rdoa = dot(rd, oa);
+    float oaoa = dot(oa, oa);
+    if (baba > 1e-12) {
+        // the infinite cylinder, kept where the hit lies between the ends
+        float k2 = baba - bard * bard;
+        float k1 = baba * rdoa - baoa * bard;
+        float k0 = baba * oaoa - baoa * baoa - r * r * baba;
+        float h = k1 * k1 - k2 * k0;
+        if (h < 0.0) return -1.0;
+        float t = (-k1 - sqrt(h)) / k2;
+        float y = baoa + t * bard;
+        if (y > 0.0 && y < baba) return t;
+        // else one of the end caps
+        oa = y <= 0.0 ? oa : -b;
+    }
+    float k1 = dot(rd, oa);
+    float h = k1 * k1 - dot(oa, oa) + r * r;
+    return h < 0.0 ? -1.0 : -k1 - sqrt(h);
+}
+
+void main() {
+    vec2 ndc = (gl_FragCoord.xy - u_viewport.xy) / u_viewport.zw * 2.0 - 1.0;
+    vec3 rd = normalize(vec3(ndc.x / u_proj.x, ndc.y / u_proj.y, -1.0));
+
+    // closest approach of the ray to the segment a + s (b - a), s in [0, 1]
+    vec3 ba = v_b - v_a;
+    float baba = dot(ba, ba), bard = dot(ba, rd);
+    float den = baba - bard * bard;
+    float s = den > 1e-9 * baba ? clamp((dot(v_a, rd) * bard - dot(v_a, ba)) / den, 0.0, 1.0) : 0.0;
+    vec3 c = v_a + s * ba;
+    float tc = dot(c, rd);
+    float miss = length(tc * rd - c) - v_r;                  // < 0 inside the silhouette
+    float pixel = tc * 2.0 / (abs(u_proj.y) * u_viewport.w);  // world size of a pixel there
+    float coverage = clamp(0.5 - miss / pixel, 0.0, 1.0);
+    if (coverage <= 0.0) discard;
+
+    float t = hit_capsule(rd, v_a, v_b, v_r);
+    vec3 p, n;
+    if (t > 0.0) {
+        p = t * rd;
+        float k = baba > 1e-12 ? clamp(dot(p - v_a, ba) / baba, 0.0, 1.0) : 0.0;
+        n = normalize(p - (v_a + k * ba));
+    } else {                                                 // the soft rim just outside
+        p = tc * rd;
+        n = normalize(p - c);
+    }
+
+    // Key light, a hemisphere fill (sky above, floor bounce below) and a small highlight.
+    float diffuse = max(dot(n, u_light), 0.0);
+    float hemi = 0.5 + 0.5 * dot(n, u_up_cam);
+    vec3 h = normalize(u_light - rd);
+    float spec = pow(max(dot(n, h), 0.0), 40.0);
+    vec3 col = v_color * (0.22 + 0.18 * hemi + 0.68 * diffuse) + 0.12 * spec;
+    float haze = smoothstep(u_fog.x, u_fog.y, -p.z) * 0.35;  // far parts recede
+    col = mix(col, u_bg, haze);
+    f_color = vec4(col, coverage);
+
+    float z = p.z + v_bias;
+    float ndc_z = (u_depth.x * z + u_depth.y) / -z;
+    gl_FragDepth = ndc_z * 0.5 + 0.5;
+}

@@ -1,0 +1,48 @@
+#version 330
+// A soft shadow under each capsule: a quad on the floor around the capsule's foot-print,
+// widening with height. The fragment shader measures the distance to the projected axis.
+uniform mat4 u_view_proj;
+uniform vec3 u_up;
+uniform float u_ground;
+uniform float u_size;        // the figure size: how soft and how far shadows reach
+uniform int u_balls;         // 0: balls (a == b) cast none, the bones' shadows cover them
+in vec4 in_a;                // a.xyz, radius
+in vec4 in_b;                // b.xyz, depth bias (unused here)
+out vec3 v_p;
+flat out vec3 v_a;
+flat out vec3 v_b;
+flat out vec2 v_h;
+flat out float v_r;
+
+uniform vec3 u_shadow;       // height limit, spread with height, base reach (x size)
+
+float reach(float r, float h) {
+    return r + u_shadow.y * min(h, u_shadow.x * u_size) + u_shadow.z * u_size;
+}
+
+void main() {
+    float ha = max(dot(in_a.xyz, u_up) - u_ground, 0.0);
+    float hb = max(dot(in_b.xyz, u_up) - u_ground, 0.0);
+    vec3 a = in_a.xyz - (dot(in_a.xyz, u_up) - u_ground) * u_up;
+    vec3 b = in_b.xyz - (dot(in_b.xyz, u_up) - u_ground) * u_up;
+    float r = in_a.w;
+    bool ball = in_a.xyz == in_b.xyz;
+    if (min(ha, hb) >= u_shadow.x * u_size || (ball && u_balls == 0)) {  // casts nothing worth drawing
+        gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
+        return;
+    }
+    float w = reach(r, max(ha, hb));
+    vec3 axis = b - a;
+    float len = length(axis);
+    vec3 any_dir = abs(u_up.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
+    vec3 dir = len > 1e-6 * u_size ? axis / len : normalize(cross(u_up, any_dir));
+    vec3 side = cross(u_up, dir);
+    float s = (gl_VertexID & 1) == 0 ? -1.0 : 1.0;
+    vec3 p = ((gl_VertexID & 2) == 0 ? a - dir * w : b + dir * w) + side * s * w;
+    v_p = p;
+    v_a = a;
+    v_b = b;
+    v_h = vec2(ha, hb);
+    v_r = r;
+    gl_Position = u_view_proj * vec4(p, 1.0);
+}

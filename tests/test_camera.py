@@ -1,0 +1,62 @@
+"""Camera framing: everything inside the picture, tightly, in any units; follow glides without lag."""
+
+import numpy as np
+import pytest
+
+from bvhrender import camera
+
+
+def _pixels(cam, points, w=160, h=120):
+    return cam.project(points, w, h)
+
+
+@pytest.mark.parametrize("view", [None, "front", "side", "top"])
+@pytest.mark.parametrize("up", ["y", "z"])
+def test_fit_keeps_every_point_inside_and_uses_the_frame(view, up):
+    rng = np.random.default_rng(1)
+    pts = rng.normal(size=(400, 3)) * [30, 90, 200] + [5, 80, -40]
+    rig = camera.make_rig("fit", pts, up, 4 / 3, view=view)
+    px = _pixels(rig.base, pts)
+    assert (px[:, 2] > rig.base.near).all()
+    assert (px[:, 0] >= 0).all() and (px[:, 0] <= 160).all()
+    assert (px[:, 1] >= 0).all() and (px[:, 1] <= 120).all()
+    # tight: the subject spans most of the frame in at least one direction
+    span = np.ptp(px[:, :2], axis=0) / [160, 120]
+    assert span.max() > 0.8
+
+
+def test_units_never_matter():
+    pts = np.random.default_rng(2).normal(size=(50, 3)) * [20, 80, 20]
+    a = camera.make_rig("fit", pts, "y", 1.5).base
+    b = camera.make_rig("fit", pts * 1000, "y", 1.5).base
+    np.testing.assert_allclose(_pixels(a, pts)[:, :2], _pixels(b, pts * 1000)[:, :2], atol=1e-6)
+
+
+def test_projection_puts_up_at_the_top_of_the_picture():
+    pts = np.array([[0, 0, 0], [0, 100, 0.0]])
+    cam = camera.make_rig("fit", pts, "y", 1.0, view="front").base
+    foot, head = _pixels(cam, pts)
+    assert head[1] < foot[1]
+
+
+def test_fixed_distance_is_honoured_and_top_view_is_defined():
+    pts = np.array([[0, 0, 0], [10, 10, 10.0]])
+    cam = camera.make_rig("fixed", pts, "z", 1.0, distance=123.0, azimuth=10, elevation=90).base
+    assert np.linalg.norm(cam.eye - cam.target) == pytest.approx(123.0)
+    assert np.isfinite(cam.view()).all()
+
+
+def test_facing_from_left_and_right_joints():
+    left, right = np.array([[10.0, 90, 0]]), np.array([[-10.0, 90, 0]])
+    np.testing.assert_allclose(camera.facing(left, right, "y"), [0, 0, 1], atol=1e-12)
+    assert camera.facing(left[:0], right, "y") is None
+
+
+def test_follow_track_has_no_lag_and_smooths_sway():
+    t = np.arange(300.0)
+    root = np.stack([t, 90 + 3 * np.sin(t), 5 * np.sin(t * 0.9)], axis=1)
+    track = camera.smooth_track(root, "y", 60)
+    assert np.abs(track[:, 1]).max() == 0  # the camera keeps its height
+    mid = slice(60, 240)
+    np.testing.assert_allclose(track[mid, 0], t[mid], atol=1e-9)  # a straight walk: no lag
+    assert np.abs(track[mid, 2]).max() < 0.5  # the sway is averaged out
