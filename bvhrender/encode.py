@@ -5,7 +5,8 @@ renders frame n+1 while frame n is in the pipe. Output is atomic:
 
 - MP4 and GIF are written to ``.<name>.tmp-<random><ext>`` beside the target and moved onto it
   with ``os.replace`` only once ffmpeg has exited 0.
-- A PNG sequence is written into a hidden temporary folder inside the target folder; on success
+- A PNG sequence is written into a hidden temporary folder inside the target folder (made,
+  with any missing parents, when it does not exist, and removed again on failure); on success
   each frame is moved into place with ``os.replace``. So no partial frame file is ever visible,
   and on failure no new file remains. Files of an earlier, longer sequence beyond the new last
   frame are left as they are.
@@ -95,6 +96,9 @@ def is_sequence(path: str | os.PathLike) -> bool:
 def check_writable(path: str | os.PathLike) -> None:
     """Fail early, before any rendering, when the output's folder cannot take the file."""
     folder = os.path.dirname(os.fspath(path)) or "."
+    if is_sequence(path):  # a sequence's folder is part of the output: the sink makes it
+        while folder and not os.path.exists(folder) and os.path.dirname(folder) != folder:
+            folder = os.path.dirname(folder) or "."
     if not os.path.isdir(folder):
         raise OutputError(f"output folder {folder!r} does not exist")
     if not is_sequence(path) and os.path.isdir(path):
@@ -176,6 +180,7 @@ class Sink:
         # Absolute, so ffmpeg never reads a "name:" prefix as a protocol.
         folder, name = os.path.split(os.path.abspath(self.path))
         self._folder, self._name = folder, name
+        self._made = _make_folders(folder) if self._sequence else []
         if kind == "png":
             # No '%' from the user's pattern here: image2 would expand it in the folder name too.
             self._temp = os.path.join(folder, f".bvhrender-png.tmp-{secrets.token_hex(4)}")
@@ -345,6 +350,25 @@ class Sink:
                 os.remove(self._temp)
             except FileNotFoundError:
                 pass
+        for folder in self._made:  # deepest first; only folders this sink made, and only empty
+            try:
+                os.rmdir(folder)
+            except OSError:
+                break
+
+
+def _make_folders(folder: str) -> list[str]:
+    """Create ``folder`` and any missing parents; the ones created, deepest first."""
+    missing = []
+    while not os.path.isdir(folder):
+        missing.append(folder)
+        folder = os.path.dirname(folder)
+    if missing:
+        try:
+            os.makedirs(missing[0])
+        except OSError as e:
+            raise OutputError(f"cannot create output folder {missing[0]!r}: {e.strerror}") from None
+    return missing
 
 
 def open_sink(

@@ -277,3 +277,20 @@ def test_no_frames_is_an_error(tmp_path):
         with open_sink(tmp_path / "empty.mp4", W, H, 30):
             pass
     assert listing(tmp_path) == []
+
+
+def test_png_sequence_makes_its_folder_and_removes_it_on_failure(tmp_path):
+    pattern = tmp_path / "a" / "b" / "%03d.png"
+    check_writable(pattern)  # a missing sequence folder is fine: the sink makes it
+    frame = np.zeros((48, 64, 3), np.uint8)
+    with open_sink(pattern, 64, 48, 24) as sink:
+        sink.write(frame)
+        sink.write(frame)
+    assert sorted(p.name for p in (tmp_path / "a" / "b").iterdir()) == ["000.png", "001.png"]
+
+    failed = tmp_path / "c" / "d" / "%03d.png"
+    with pytest.raises(KeyboardInterrupt):
+        with open_sink(failed, 64, 48, 24) as sink:
+            sink.write(frame)
+            raise KeyboardInterrupt
+    assert not (tmp_path / "c").exists()
