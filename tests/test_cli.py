@@ -89,3 +89,46 @@ def test_debug_shows_the_traceback(tmp_path):
 def test_wrong_usage_is_exit_2():
     assert run("info").returncode == 2
     assert run(WALK, "-o", "x.mp4", "--style", "blobs").returncode == 2
+
+
+CHAIN = FIXTURES / "fairmotion_sinusoidal_4j_no_endsite.bvh"
+
+
+def test_comparison_video_has_the_size_and_the_longer_clips_length(tmp_path):
+    import imageio_ffmpeg
+
+    out = tmp_path / "cmp.mp4"
+    # the walk is 101 frames at 24 fps (4.2 s); the chain 120 frames at 60 fps (2 s) is resampled
+    # to the first clip's rate and holds its last pose to the end
+    result = run(WALK, CHAIN, "-o", out, "--layout", "side", "--size", "320x120", "-q")
+    assert result.returncode == 0, result.stderr
+    reader = imageio_ffmpeg.read_frames(str(out))
+    meta = next(reader)
+    assert tuple(meta["size"]) == (320, 120) and meta["fps"] == pytest.approx(24, rel=1e-3)
+    assert sum(1 for _ in reader) == 101
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["-o", "{out}", "--start", "200"], "past the end"),
+        (["-o", "{dir}/clip.webm"], "unknown output type"),
+        (["-o", "{dir}/missing/clip.mp4"], "does not exist"),
+    ],
+    ids=["start-past-end", "extension", "folder"],
+)
+def test_failed_render_leaves_the_existing_video_untouched(tmp_path, args, fragment):
+    out = tmp_path / "clip.mp4"
+    out.write_bytes(b"an earlier good render")
+    args = [a.format(out=out, dir=tmp_path) for a in args]
+    assert_one_line_error(run(WALK, *args), fragment)
+    assert out.read_bytes() == b"an earlier good render"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["clip.mp4"]
+
+
+def test_bad_bvh_through_the_render_command(tmp_path):
+    bad = tmp_path / "bad.bvh"
+    bad.write_text(GOOD_HEADER + "Frames: 1\nFrame Time: 0.1\n1 nan 3\n")
+    out = tmp_path / "bad.mp4"
+    assert_one_line_error(run(bad, "-o", out), "bad.bvh:10:")
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == ["bad.bvh"]
