@@ -31,6 +31,7 @@ import io
 import os
 import re
 import stat
+import warnings
 from collections.abc import Iterator
 from itertools import islice
 from typing import BinaryIO, NoReturn
@@ -393,6 +394,17 @@ def _chunks(head: bytes, stream: BinaryIO) -> Iterator[bytes]:
         yield tail
 
 
+def _numbers(chunk: bytes) -> np.ndarray:
+    """The chunk's numbers in one NumPy call; ValueError at a token NumPy cannot read (before
+    NumPy 2.3 it stopped there with a DeprecationWarning instead of raising)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        try:
+            return np.fromstring(chunk, sep=" ")
+        except DeprecationWarning as e:
+            raise ValueError(str(e)) from None
+
+
 def _read_motion(
     chunks: Iterator[bytes], num_frames: int, num_channels: int, line: int, size: int, source: str
 ) -> np.ndarray:
@@ -410,7 +422,7 @@ def _read_motion(
     for chunk in chunks:
         if not chunk.isspace():  # NumPy reads a blank string as [-1.0]
             try:
-                got = np.fromstring(chunk, sep=" ")
+                got = _numbers(chunk)
             except ValueError:
                 got = _convert_slowly(chunk, line, source)
             finite = np.isfinite(got)
