@@ -6,8 +6,8 @@ holds between joints and bones alike. One instance row is 12 float32s::
 
     a.xyz, radius,  b.xyz, depth bias,  r, g, b, 1
 
-Radii scale with the figure (``figure_size``), so file units never matter; a thin bone keeps its
-joint balls no thicker than itself, so fingers stay fingers.
+Radii scale with the figure (``figure_size``), so file units never matter, and shrink where
+points crowd (fingers, face rigs) so neighbouring balls and bones never swell into one blob.
 """
 
 from __future__ import annotations
@@ -41,8 +41,8 @@ _CAMEL_SIDE = re.compile(r"^([lrLR])(?=[A-Z])")  # lShldr, rThigh, LHipJoint, RK
 def side_of(name: str) -> int:
     """LEFT, RIGHT or CENTRE from a joint name, the way exporters spell it.
 
-    ``LeftArm``, ``mixamorig:RightHand``, ``L_Hip``, ``hip_R``, ``thigh.L``, ``lShldr``,
-    ``RHipJoint`` — case-insensitive for whole words, case-sensitive for the one-letter camel
+    ``LeftArm``, ``mixamorig:RightHand``, ``L_Hip``, ``hip_R``, ``thigh.L``, ``Bip01 L Thigh``,
+    ``lShldr``, ``RHipJoint`` — case-insensitive for whole words, case-sensitive for the one-letter camel
     prefix so that ``Root`` or ``LowerBack`` stay centre.
     """
     base = name.rsplit(":", 1)[-1]  # drop a namespace such as "mixamorig:"
@@ -51,13 +51,10 @@ def side_of(name: str) -> int:
         return LEFT
     if "right" in low:
         return RIGHT
-    tokens = [t.lower() for t in _TOKEN_SPLIT.split(base) if t]
-    if len(tokens) > 1:
-        for t in (tokens[0], tokens[-1]):
-            if t == "l":
-                return LEFT
-            if t == "r":
-                return RIGHT
+    tokens = {t.lower() for t in _TOKEN_SPLIT.split(base) if t}
+    # A lone letter anywhere: "L_Hip", "hip_R", and 3ds Max Biped's "Bip01 L Thigh".
+    if len(tokens) > 1 and len(tokens & {"l", "r"}) == 1:
+        return LEFT if "l" in tokens else RIGHT
     m = _CAMEL_SIDE.match(base)
     if m:
         return LEFT if m.group(1) in "lL" else RIGHT
@@ -98,6 +95,36 @@ class Figure:
         return len(self.a)
 
 
+def crowding(parents: np.ndarray, rest: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Which points coincide, and how close the others crowd, among points rigidly tied together.
+
+    Only a point's parent, children and siblings count: their distances are fixed by the
+    skeleton's offsets, so one pose (``rest``) stands for every frame, while two hands touching
+    in that pose prove nothing. Returns ``same`` (N,), the first point each one coincides with
+    (itself if none; helper joints such as MakeHuman's ``__Eye_L``/``__Eye_R`` share one spot),
+    ``near`` (N,), the distance to the nearest tied point that does not coincide, and ``sib``
+    (N,), the same over siblings only (inf where there is none).
+    """
+    parents = np.asarray(parents)
+    n = len(parents)
+    eps = 1e-4 * size
+    same = np.arange(n)
+    near = np.full(n, np.inf)
+    sib = np.full(n, np.inf)
+    for p in np.unique(parents[parents >= 0]):  # a parent precedes its children in BVH order
+        group = np.concatenate([[p], np.flatnonzero(parents == p)])
+        d = np.linalg.norm(rest[group][:, None] - rest[group][None], axis=2)
+        together = d <= eps
+        for k in range(1, len(group)):
+            first = int(np.argmax(together[k]))  # the earliest of the group at this spot
+            if first < k:
+                same[group[k]] = same[group[first]]
+        d[together] = np.inf
+        near[group] = np.minimum(near[group], d.min(axis=1))
+        sib[group[1:]] = np.minimum(sib[group[1:]], d[1:, 1:].min(axis=1, initial=np.inf))
+    return same, near, sib
+
+
 def build_figure(
     parents: np.ndarray,
     is_end_site: np.ndarray,
@@ -110,12 +137,20 @@ def build_figure(
     """Instances for one skeleton in ``style``.
 
     Bones join each point to its parent, roots' children included; bones of zero length in
-    ``rest`` (a typical pose) are dropped. Balls sit on joints, not End Sites (a bone's
+    ``rest`` (a typical pose) are dropped, and so are balls and bones that another one already
+    draws at the same spot (coincident helper joints), which would otherwise flicker between
+    two tints as the depth order of equals changes. Balls sit on joints, not End Sites (a bone's
     rounded end already closes it), except in ``points``, where every point is a ball.
     """
     parents = np.asarray(parents)
     n = len(parents)
     r_joint, r_bone = (f * size for f in RADII[style])
+    same, near, sib = crowding(parents, rest, size)
+    # One spot, one tint: a spot that left and right helpers share is drawn neutral.
+    spot_side = np.asarray(side, np.int64).copy()
+    for j in np.flatnonzero(same != np.arange(n)):
+        if spot_side[same[j]] != side[j]:
+            spot_side[same[j]] = CENTRE
     child = np.flatnonzero(parents >= 0)
     length = np.linalg.norm(rest[child] - rest[parents[child]], axis=1) if len(child) else np.zeros(0)
     keep = length > 1e-4 * size
@@ -124,22 +159,26 @@ def build_figure(
 
     rows, a_idx, b_idx = [], [], []
     if r_bone > 0:
-        # A short bone gets thinner, never fatter than a third of its length.
-        radius = np.minimum(r_bone, length / 3)
+        # A short bone gets thinner, never fatter than a third of its length, and bones fanning
+        # out to close siblings (metacarpals, face bones) no fatter than half their spacing.
+        radius = np.minimum(np.minimum(r_bone, length / 3), 0.5 * sib[child])
+        drawn = set()
         for c, r in zip(child, radius):
-            kind = "centre" if side[c] == CENTRE else "side"
-            rows.append((r, BIAS[kind], colors[int(side[c])]))
+            ends = (int(same[parents[c]]), int(same[c]))
+            if ends in drawn:
+                continue
+            drawn.add(ends)
+            s = int(spot_side[same[c]])
+            rows.append((r, BIAS["centre" if s == CENTRE else "side"], colors[s]))
             a_idx.append(parents[c])
             b_idx.append(c)
     if r_joint > 0:
-        # A ball is no wider than half the longest bone at it, so finger joints stay slim.
-        longest = np.zeros(n)
-        np.maximum.at(longest, child, length)
-        np.maximum.at(longest, parents[child], length)
+        # A ball is no wider than half the gap to its nearest tied neighbour: balls never overlap.
         balls = np.arange(n) if style == "points" else np.flatnonzero(~np.asarray(is_end_site))
         for j in balls:
-            r = min(r_joint, 0.5 * longest[j]) if longest[j] > 0 else r_joint
-            rows.append((r, BIAS["joint"], colors[int(side[j])]))
+            if same[j] != j:
+                continue
+            rows.append((min(r_joint, 0.5 * near[j]), BIAS["joint"], colors[int(spot_side[j])]))
             a_idx.append(j)
             b_idx.append(j)
 

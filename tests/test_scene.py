@@ -4,7 +4,10 @@ import numpy as np
 import pytest
 
 from bvhrender import scene
+from bvhrender.clip import load
 from bvhrender.scene import CENTRE, LEFT, RIGHT
+
+from conftest import FIXTURES, shared_params
 
 
 @pytest.mark.parametrize("name, side", [
@@ -15,6 +18,26 @@ from bvhrender.scene import CENTRE, LEFT, RIGHT
     ("Spine1", CENTRE), ("joint_Root", CENTRE), ("Head_end", CENTRE), ("rotator", CENTRE),
 ])
 def test_side_of(name, side):
+    assert scene.side_of(name) == side
+
+
+# Names as the corpus's exporters write them (Bandai, Daz/Poser, MakeHuman old and new rigs,
+# Mixamo via bvh-python, CMU MotionBuilder and Biovision, PyMO, Axis Neuron).
+REAL_RIG_SIDES = [
+    ("Shoulder_L", LEFT), ("UpperLeg_R", RIGHT), ("Toes_L_end", LEFT), ("joint_Root", CENTRE),
+    ("lShldr", LEFT), ("rButtock", RIGHT), ("leftEye", LEFT), ("rightEye", RIGHT), ("abdomen", CENTRE),
+    ("thigh.L", LEFT), ("f_pinky.03.R", RIGHT), ("lip_lower_mid", CENTRE), ("head_jaw", CENTRE),
+    ("upperleg01.R", RIGHT), ("toe1-1.L", LEFT), ("oris06.L", LEFT), ("special04", CENTRE),
+    ("__Eye_L", LEFT), ("__Thumb1_R", RIGHT), ("UpArm_L", LEFT), ("Root", CENTRE),
+    ("Beta:LeftHandThumb1", LEFT), ("Beta:RightToeBase", RIGHT), ("Beta:Hips", CENTRE),
+    ("LHipJoint", LEFT), ("RThumb", RIGHT), ("LowerBack", CENTRE), ("Neck1", CENTRE),
+    ("CS_BVH", CENTRE), ("RightCollar", RIGHT), ("LeftHand_End", LEFT), ("RightInHandPinky", RIGHT),
+    ("Bip01 L Thigh", LEFT), ("Bip01 R Finger0", RIGHT), ("Bip01 Spine1", CENTRE),  # 3ds Max Biped
+]
+
+
+@pytest.mark.parametrize("name, side", REAL_RIG_SIDES)
+def test_side_of_real_rig_names(name, side):
     assert scene.side_of(name) == side
 
 
@@ -37,12 +60,12 @@ def test_bones_skip_zero_length_and_put_balls_on_joints_only():
     bones = [(a, b) for a, b in zip(fig.a, fig.b) if a != b]
     balls = [a for a, b in zip(fig.a, fig.b) if a == b]
     assert sorted(bones) == [(1, 2), (2, 3)]
-    assert sorted(balls) == [0, 1, 2]  # no ball on the End Site
+    assert sorted(balls) == [0, 2]  # none on the End Site, one where root and child coincide
 
 
 def test_points_are_every_point_and_sticks_have_no_balls():
     pts = scene.build_figure(*_chain(), "points", 100.0, (1, 1, 1))
-    assert (pts.a == pts.b).all() and sorted(pts.a) == [0, 1, 2, 3]
+    assert (pts.a == pts.b).all() and sorted(pts.a) == [0, 2, 3]
     sticks = scene.build_figure(*_chain(), "sticks", 100.0, (1, 1, 1))
     assert (sticks.a != sticks.b).all()
 
@@ -67,3 +90,64 @@ def test_floor_and_grid():
     assert scene.ground_height(3.0, 1.0) == 2.0
     assert scene.grid_spacing(180.0) == 50.0
     assert scene.grid_spacing(1.8) == pytest.approx(0.5)
+
+
+def _face():
+    """A head (1) on a neck (0) with eight face points a few mm apart and two coincident
+    helpers, one per side, as MakeHuman rigs have (``__Eye_L``/``__Eye_R``)."""
+    face = [[x, 170.0, 10] for x in np.linspace(-3, 3, 8)]
+    rest = np.array([[0, 150.0, 0], [0, 165, 0]] + face + [[0, 180, 0], [0, 180, 0]])
+    parents = np.array([-1, 0] + [1] * 10)
+    side = np.array([CENTRE, CENTRE] + [CENTRE] * 8 + [LEFT, RIGHT])
+    return parents, np.zeros(12, bool), side, rest
+
+
+@pytest.mark.parametrize("style", ["bones", "points", "points+sticks"])
+def test_crowded_face_points_get_small_balls_that_do_not_overlap(style):
+    parents, ends, side, rest = _face()
+    fig = scene.build_figure(parents, ends, side, rest, style, 200.0, (1, 1, 1))
+    balls = {int(a): r for a, b, r in zip(fig.a, fig.b, fig.static[:, 3]) if a == b}
+    gap = 6 / 7
+    for j in range(2, 10):
+        assert balls[j] <= gap / 2 + 1e-6  # not the figure-sized 3-4 unit ball
+    assert balls[0] == pytest.approx(scene.RADII[style][0] * 200.0)  # uncrowded: full size
+
+
+def test_coincident_helpers_draw_once_and_neutral():
+    parents, ends, side, rest = _face()
+    fig = scene.build_figure(parents, ends, side, rest, "bones", 200.0, (1, 1, 1))
+    at_helper = [k for k, (a, b) in enumerate(zip(fig.a, fig.b)) if b in (10, 11)]
+    assert len(at_helper) == 2  # one bone from the head, one ball: not two of each
+    centre = scene.tints((1, 1, 1))[CENTRE]
+    for k in at_helper:
+        np.testing.assert_allclose(fig.static[k, 8:11], centre, rtol=1e-6)
+
+
+def test_fanned_sibling_bones_are_no_fatter_than_their_spacing():
+    parents, ends, side, rest = _face()
+    fig = scene.build_figure(parents, ends, side, rest, "bones", 200.0, (1, 1, 1))
+    face_bones = [r for a, b, r in zip(fig.a, fig.b, fig.static[:, 3]) if a != b and 2 <= b < 10]
+    assert len(face_bones) == 8 and max(face_bones) <= 0.5 * 6 / 7 + 1e-6
+
+
+def _tied_overlaps(fig, parents, pos):
+    """Pairs of balls on tied points (parent and child, or siblings) that overlap."""
+    balls = {int(a): float(r) for a, b, r in zip(fig.a, fig.b, fig.static[:, 3]) if a == b}
+    bad = []
+    for i in balls:
+        for j in balls:
+            tied = parents[j] == i or (i < j and parents[i] == parents[j] >= 0)
+            if tied and np.linalg.norm(pos[i] - pos[j]) < balls[i] + balls[j] - 1e-6:
+                bad.append((i, j))
+    return bad
+
+
+@pytest.mark.parametrize("path", [FIXTURES / "makehuman_zombie_walk_75j.bvh", *shared_params()])
+def test_real_rigs_balls_never_overlap(path):
+    clip = load(path)
+    pos = clip.world_positions(slice(0, 1))[0]
+    size = scene.figure_size(np.ptp(pos, axis=0))
+    side = scene.sides(clip.names, clip.parents)
+    for style in ("bones", "points"):
+        fig = scene.build_figure(clip.parents, clip.is_end_site, side, pos, style, size, (1, 1, 1))
+        assert not _tied_overlaps(fig, clip.parents, pos), (path.name, style)
