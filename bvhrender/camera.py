@@ -205,15 +205,21 @@ def make_rig(
     ``track`` point (F, 3), the smoothed ground path the camera rides along, so the ground scrolls.
     """
     default_az, default_el = VIEW_ANGLES[view]
-    az = default_az if azimuth is None else azimuth
     el = default_el if elevation is None else elevation
     el = max(-89.0, min(90.0, el))
-    d, screen_up = orbit(up_axis, az, el, front)
     pts = np.asarray(points, float)
     size = float(np.linalg.norm(np.ptp(pts, axis=0))) or 1.0
     if distance is not None and distance <= 0:
         raise ValueError(f"distance must be positive, got {distance}")
-    target, dist = frame_points(pts, d, screen_up, aspect, distance)
+    # Looking straight down, no turn is the natural one: take the quarter turn that lays the
+    # motion along the picture's longer side (the closer framing).
+    turns = (default_az, default_az + 90.0) if view == "top" and azimuth is None else (
+        default_az if azimuth is None else azimuth,)
+    framings = []
+    for az in turns:
+        d, screen_up = orbit(up_axis, az, el, front)
+        framings.append((*frame_points(pts, d, screen_up, aspect, distance), d, screen_up))
+    target, dist, d, screen_up = min(framings, key=lambda f: f[1])
     reach = size * 4 + dist  # as far as the fogged floor is worth drawing
     cam = Camera(target + d * dist, target, screen_up, aspect, near=max(dist - size, dist * 0.02), far=dist + reach)
     return Rig(cam, np.asarray(track, float) if kind == "follow" else None)

@@ -60,3 +60,15 @@ def test_follow_track_has_no_lag_and_smooths_sway():
     mid = slice(60, 240)
     np.testing.assert_allclose(track[mid, 0], t[mid], atol=1e-9)  # a straight walk: no lag
     assert np.abs(track[mid, 2]).max() < 0.5  # the sway is averaged out
+
+
+@pytest.mark.parametrize("up", ["y", "z"])
+def test_top_view_lays_a_long_path_along_the_wide_side(up):
+    # a figure walking forward along the ground's first axis: seen from above with no turn, its
+    # facing direction would point up the picture, along the short side
+    walk = np.zeros((200, 3))
+    walk[:, 0] = np.linspace(0, 500, 200)
+    walk[:, 2 if up == "y" else 1] = np.sin(np.linspace(0, 20, 200)) * 10
+    rig = camera.make_rig("fit", walk, up, 16 / 9, view="top", front=np.array([1.0, 0.0, 0.0]))
+    span = np.ptp(_pixels(rig.base, walk, 320, 180)[:, :2], axis=0)
+    assert span[0] > 0.8 * 320 > span[1]
