@@ -46,7 +46,7 @@ def render_only(clip, opts, renderer) -> float:
     renderer.resize(opts.width, opts.height, opts.msaa)
     start = time.perf_counter()
     for _, tiles, labels in sc.frames():
-        renderer.draw(tiles, labels, still=sc.still)
+        renderer.draw(tiles, labels)
         renderer.yuv420p()
     return sc.length / (time.perf_counter() - start)
 

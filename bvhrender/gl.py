@@ -2,9 +2,11 @@
 
 A frame is a handful of draw calls whatever the joint count, per tile:
 
-1. background: the floor and grid live in a cached texture, drawn again only when the camera
-   moves; each frame copies back just the rectangle the figure touched last frame or touches
-   now (the copy also resets depth);
+1. background: the sky and fogged floor live in a cached texture, drawn again only when the
+   camera turns or the floor changes (a follow camera only slides along the floor, taking its
+   fog with it, so it never does); the grid lines are thin instanced quads over it, drawn again
+   only when the camera moves, over just the rows the floor covers. Each frame copies back the
+   rectangle the figure touched last frame or touches now (the copy also resets depth);
 2. shadows: one instanced draw of soft floor quads, each writing the cached floor darkened,
    MIN-blended so the darkest wins and overlaps never darken twice;
 3. the figure: one instanced draw of ray-cast capsule impostors sorted back to front, exact
@@ -130,6 +132,26 @@ def _clip_rect(rect, width, height):
     return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
 
 
+def _same_base(a, b) -> bool:
+    """Whether two frames' base keys match; a camera shifted along the floor gets a rotation and
+    an offset from the centre a few ulps off, which must not redraw the base."""
+    return b is not None and len(a) == len(b) and all(
+        x[:3] == y[:3] and np.allclose(x[3], y[3], rtol=0, atol=1e-9) for x, y in zip(a, b))
+
+
+def _floor_axes(up) -> tuple[np.ndarray, np.ndarray]:
+    """Two orthonormal axes spanning the floor, in a fixed order (the grid's u and v)."""
+    up = np.asarray(up, float)
+    axis_u = np.cross(up, [1.0, 0.0, 0.0] if abs(up[0]) < 0.9 else [0.0, 1.0, 0.0])
+    axis_u /= np.linalg.norm(axis_u)
+    return axis_u, np.cross(up, axis_u)
+
+
+def _grid_reach(t: Tile) -> float:
+    """How far from the fog centre grid lines are drawn: beyond it the fog (exp(-6.25)) hides them."""
+    return 2.5 * t.fade
+
+
 def _floor_colours(bg: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
     """Floor and grid-line colours a step lighter than a dark background (darker than a light one)."""
     bg = np.asarray(bg, float)
@@ -152,13 +174,14 @@ class Renderer:
         self._gl = moderngl
         self._programs = {
             "ground": self._program("fullscreen.vert.glsl", "ground.frag.glsl"),
+            "grid": self._program("grid.vert.glsl", "grid.frag.glsl"),
             "restore": self._program("fullscreen.vert.glsl", "restore.frag.glsl"),
             "label": self._program("fullscreen.vert.glsl", "label.frag.glsl"),
             "yuv": self._program("yuv.vert.glsl", "yuv.frag.glsl"),
             "shadow": self._program("shadow.vert.glsl", "shadow.frag.glsl"),
             "impostor": self._program("impostor.vert.glsl", "impostor.frag.glsl"),
         }
-        self._full = {k: self.ctx.vertex_array(self._programs[k], []) for k in ("ground", "restore", "label")}
+        self._full = {k: self.ctx.vertex_array(self._programs[k], []) for k in ("ground", "grid", "restore", "label")}
         self._yuv_quads = self.ctx.buffer(reserve=5 * 6 * 8, dynamic=True)
         self._yuv_vao = self.ctx.vertex_array(self._programs["yuv"], [(self._yuv_quads, "2f", "in_pos")])
         self._capacity = 0
@@ -197,9 +220,11 @@ class Renderer:
             self._targets += [ms_color, ms_depth, self._draw_fbo, self._resolve_fbo]
         else:
             self._draw_fbo = self._fbo
-        self._bg_tex = ctx.texture(size, 4)
+        self._base_tex = ctx.texture(size, 4)  # the background without its grid
+        self._base_fbo = ctx.framebuffer([self._base_tex])
+        self._bg_tex = ctx.texture(size, 4)  # with it: what the frame is restored from
         self._bg_fbo = ctx.framebuffer([self._bg_tex])
-        self._targets += [self._bg_tex, self._bg_fbo]
+        self._targets += [self._base_tex, self._base_fbo, self._bg_tex, self._bg_fbo]
         self._color.filter = (self._gl.LINEAR, self._gl.LINEAR)  # the yuv pass averages 2x2 blocks
         # yuv420p on the GPU, four bytes to an RGBA texel, laid out as the encoder's frame; it is
         # converted only where pixels changed and read back in bands of whole rows.
@@ -211,7 +236,8 @@ class Renderer:
         self._yuv = np.zeros(self._yuv_tex.width * 4 * self._yuv_tex.height, np.uint8)
         self._stale = (0, 0, width, height)  # pixels whose yuv bytes are out of date
         self.width, self.height, self.msaa = width, height, msaa
-        self._bg_key = None
+        self._base_key = self._bg_key = None
+        self._floor_rect = None  # where the grid lines may lie: the frame rows the floor covers
         self._prev_dirty = None
 
     def release(self) -> None:
@@ -228,9 +254,8 @@ class Renderer:
         self.release()
 
     # -- drawing -----------------------------------------------------------------------------
-    def draw(self, tiles: list[Tile], labels: tuple[Label, ...] | list[Label] = (), *, still: bool = True) -> None:
-        """Draw one frame. ``still``: the cameras and stages may be those of the previous frame, so
-        the cached background may be reused (checked, so a wrong ``still`` costs speed, not pixels)."""
+    def draw(self, tiles: list[Tile], labels: tuple[Label, ...] | list[Label] = ()) -> None:
+        """Draw one frame, reusing whatever of the cached background the cameras and stages allow."""
         gl, ctx = self._gl, self.ctx
         w, h = self.width, self.height
         dirty = None
@@ -242,25 +267,37 @@ class Renderer:
             dirty = _union(dirty, _clip_rect((lab.x, lab.y, lab.x + lab.mask.shape[1] + lab.shadow,
                                               lab.y + lab.mask.shape[0] + lab.shadow), w, h))
 
-        key = (tuple((t.stage, t.viewport, t.camera.view().tobytes(), t.camera.projection().tobytes(),
-                             tuple(t.centre), t.fade) for t in tiles)) if still else None
+        # The base depends on the view relative to the fog centre; the grid also on the centre.
+        base_key = [(t.stage, t.viewport, t.fade, np.concatenate([
+            t.camera.view()[:3, :3].ravel(), t.camera.projection().ravel(),
+            (t.camera.eye - np.asarray(t.centre)) / t.fade])) for t in tiles]
+        key = (base_key, [tuple(t.centre) for t in tiles])
+        changed = self._prev_dirty
+        if not _same_base(base_key, self._base_key):
+            ctx.enable_only(0)
+            self._base_fbo.use()
+            for t in tiles:
+                self._ground(t)
+            self._base_key, self._bg_key = base_key, None
+            self._floor_rect = None
+            for t in tiles:
+                self._floor_rect = _union(self._floor_rect, self._floor_rows(t))
+            changed = (0, 0, w, h)
+        if self._bg_key is None or key[1] != self._bg_key[1]:
+            ctx.enable_only(0)
+            ctx.scissor = self._floor_rect_box(changed)
+            ctx.copy_framebuffer(self._bg_fbo, self._base_fbo)
+            self._bg_fbo.use()
+            for t in tiles:
+                self._grid(t)
+            self._bg_key = key
+            changed = _union(changed, self._floor_rect)
         fbo = self._draw_fbo
         ctx.enable_only(gl.DEPTH_TEST)
         ctx.depth_func = "1"
-        if still and key == self._bg_key:
-            # Outside last frame's rectangle the frame already holds the background.
-            fbo.use()
-            self._restore(self._prev_dirty)
-            changed = _union(self._prev_dirty, dirty)
-        else:
-            self._bg_fbo.use()
-            for t in tiles:
-                self._ground(t.stage, t)
-            self._bg_key = key
-            fbo.use()
-            changed = (0, 0, w, h)
-            self._restore(changed)
-        self._stale = _union(self._stale, changed)
+        fbo.use()
+        self._restore(changed)
+        self._stale = _union(self._stale, _union(changed, dirty))
         self._prev_dirty = dirty
 
         for t in tiles:
@@ -293,33 +330,81 @@ class Renderer:
             self.ctx.copy_framebuffer(self._fbo, self._bg_fbo)
         self.ctx.scissor = None
 
-    def _ground(self, stage: Stage, t: Tile) -> None:
-        p = self._programs["ground"]
-        cam = t.camera
-        view = cam.view()
+    def _floor_rect_box(self, changed) -> tuple[int, int, int, int] | None:
+        """Scissor box for refreshing the grid: all of the frame after the base changed, else the floor rows."""
+        rect = changed if changed == (0, 0, self.width, self.height) else self._floor_rect
+        return (0, 0, 0, 0) if rect is None else (rect[0], rect[1], rect[2] - rect[0], rect[3] - rect[1])
+
+    def _floor_rows(self, t: Tile):
+        """The tile's rows below the top of its grid (the fogged disk's far edge), top-left origin."""
+        x, y, tw, th = t.viewport
+        cam, stage = t.camera, t.stage
+        if float(np.dot(cam.eye, stage.up)) <= stage.ground:
+            return None
+        axis_u, axis_v = _floor_axes(stage.up)
+        angle = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+        ring = np.asarray(t.centre) + _grid_reach(t) * (np.outer(np.cos(angle), axis_u) + np.outer(np.sin(angle), axis_v))
+        px = cam.project(ring, tw, th)
+        ahead = px[:, 2] > 0
+        top = float(px[ahead, 1].min()) - 3 if ahead.any() else 0.0  # the far edge is ahead
+        return _clip_rect((x, y + max(top, 0.0), x + tw, y + th), self.width, self.height)
+
+    def _floor_uniforms(self, p, t: Tile) -> None:
+        """The uniforms ground and grid share: camera, floor plane, colours."""
+        cam, stage = t.camera, t.stage
         proj = cam.projection()
-        up = np.asarray(stage.up, float)
-        axis_u = np.cross(up, [1.0, 0.0, 0.0] if abs(up[0]) < 0.9 else [0.0, 1.0, 0.0])
-        axis_u /= np.linalg.norm(axis_u)
+        axis_u, axis_v = _floor_axes(stage.up)
         floor, line = _floor_colours(stage.background)
+        values = {"u_viewport": tuple(float(v) for v in t.viewport), "u_proj": (proj[0, 0], proj[1, 1]),
+                  "u_eye": tuple(cam.eye), "u_up": tuple(stage.up), "u_axis_u": tuple(axis_u),
+                  "u_axis_v": tuple(axis_v), "u_ground": stage.ground, "u_centre": tuple(t.centre),
+                  "u_fade": t.fade, "u_spacing": stage.spacing, "u_bg": tuple(stage.background),
+                  "u_floor": tuple(floor), "u_line": tuple(line)}
+        for name, value in values.items():
+            if name in p:
+                p[name] = value
+        p["u_cam_rot"].write(_mat(cam.view()[:3, :3].T))
+
+    def _ground(self, t: Tile) -> None:
+        p = self._programs["ground"]
+        self._floor_uniforms(p, t)
         self.ctx.viewport = t.viewport
         self.ctx.scissor = t.viewport
-        p["u_viewport"] = tuple(float(v) for v in t.viewport)
-        p["u_proj"] = (proj[0, 0], proj[1, 1])
-        p["u_cam_rot"].write(_mat(view[:3, :3].T))
-        p["u_eye"] = tuple(cam.eye)
-        p["u_up"] = tuple(up)
-        p["u_axis_u"] = tuple(axis_u)
-        p["u_axis_v"] = tuple(np.cross(up, axis_u))
-        p["u_ground"] = stage.ground
-        p["u_centre"] = tuple(t.centre)
-        p["u_fade"] = t.fade
-        p["u_spacing"] = stage.spacing
-        p["u_bg"] = tuple(stage.background)
-        p["u_floor"] = tuple(floor)
-        p["u_line"] = tuple(line)
         self._full["ground"].render(vertices=3)
         self.ctx.scissor = None
+
+    def _grid(self, t: Tile) -> None:
+        """The grid lines over the floor, one instanced draw of quads (see grid.vert.glsl)."""
+        gl, ctx = self._gl, self.ctx
+        cam, stage = t.camera, t.stage
+        if float(np.dot(cam.eye, stage.up)) <= stage.ground:
+            return
+        view, proj = cam.view(), cam.projection()
+        p = self._programs["grid"]
+        self._floor_uniforms(p, t)
+        axis_u, axis_v = _floor_axes(stage.up)
+        centre = np.asarray(t.centre, float)
+        forward = -view[2, :3]  # depth of a point: forward . (p - eye)
+        reach = _grid_reach(t)
+        focal = abs(proj[1, 1]) * t.viewport[3] / 2
+        p["u_view_proj"].write(_mat(proj @ view))
+        p["u_phase"] = tuple(np.mod([centre @ axis_u, centre @ axis_v], stage.spacing))
+        count = 2 * int(np.ceil(reach / stage.spacing)) + 2
+        p["u_count"] = count
+        p["u_reach"] = reach
+        p["u_depth"] = (float(forward @ (centre - cam.eye)), float(forward @ axis_u), float(forward @ axis_v))
+        # Nearer than a hair the floor is far off screen; farther than 0.45 grid cells a pixel
+        # (at best) grid.frag.glsl has faded the lines out.
+        p["u_depth_range"] = (1e-3 * cam.near, 0.47 * stage.spacing * focal)
+        floor, line = _floor_colours(stage.background)
+        ctx.enable_only(gl.BLEND)
+        ctx.blend_equation = gl.MAX if line.sum() >= floor.sum() else gl.MIN
+        ctx.viewport = t.viewport
+        ctx.scissor = t.viewport
+        self._full["grid"].render(gl.TRIANGLE_STRIP, vertices=4, instances=2 * count)
+        ctx.blend_equation = gl.FUNC_ADD
+        ctx.enable_only(0)
+        ctx.scissor = None
 
     def _upload(self, rows: np.ndarray) -> None:
         """Instance rows into the reused buffer (grown on demand)."""

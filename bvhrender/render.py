@@ -18,10 +18,11 @@ import numpy as np
 
 from . import camera, scene
 from .clip import Clip, load
-from .errors import OutputError
+from .errors import OutputError, RenderError
 from .options import RenderOptions, parse_color
 
 CHUNK = 512  # frames of world positions held at once
+GIF_MAX_FPS = 50.0  # browsers play GIF delays under 2 centiseconds as 10: a faster clip would crawl
 _MAX_BOXES = 4096  # per-frame boxes merged down to this many for framing
 _PALETTE = ("#5aa9e6", "#f08a4b", "#7bc96f", "#c792ea", "#f2c14e", "#ef6f8e")  # overlay clips 2+
 _LABEL_COLOR = (0.93, 0.93, 0.93)
@@ -47,14 +48,19 @@ def _options(options: RenderOptions | None, overrides: dict) -> RenderOptions:
     return base.replace(**overrides) if overrides else base
 
 
-def _clips(clips: ClipLike | Sequence[ClipLike], options: RenderOptions) -> list[Clip]:
-    """Load paths, apply --start/--end, and resample every clip to the output rate."""
+def _clips(clips: ClipLike | Sequence[ClipLike], options: RenderOptions, max_fps: float | None = None) -> list[Clip]:
+    """Load paths, apply --start/--end, and resample every clip to the output rate: ``fps`` if
+    given, else the first clip's, lowered to ``max_fps``."""
     items = list(clips) if isinstance(clips, (list, tuple)) else [clips]
     if not items:
         raise ValueError("no clips to render")
     loaded = [c if isinstance(c, Clip) else load(c) for c in items]
+    for c in loaded:
+        if len(c) == 0:
+            where = c.source if c.source != "<string>" else c.name
+            raise RenderError(f"{where}: no frames to render (Frames: 0)")
     selected = [c.select(options.start, options.end) for c in loaded]
-    fps = options.fps or selected[0].fps
+    fps = options.fps or (selected[0].fps if max_fps is None else min(selected[0].fps, max_fps))
     return [c if abs(c.fps - fps) < 1e-9 * fps else c.resample(fps) for c in selected]
 
 
@@ -312,7 +318,7 @@ def _generate(sc: _Scene, opts: RenderOptions, indices: np.ndarray | None, rende
     r, own = _renderer(renderer, opts)
     try:
         for _, tiles, labels in sc.frames(indices):
-            r.draw(tiles, labels, still=sc.still)
+            r.draw(tiles, labels)
             yield r.rgb()
     finally:
         if own:
@@ -342,12 +348,12 @@ def render(
     opts = _options(options, overrides)
     kind = encode.output_kind(output)
     encode.check_writable(output)
-    loaded = _clips(clips, opts)
+    loaded = _clips(clips, opts, max_fps=GIF_MAX_FPS if kind == "gif" else None)
     if kind == "mp4" and (opts.width % 2 or opts.height % 2):
         raise OutputError(f"MP4 needs an even width and height, not {opts.width}x{opts.height}")
     r, own = _renderer(renderer, opts)
-    # yuv420p made on the GPU is the cheapest to pipe; other widths go as rgb24 for ffmpeg to convert
-    fmt = "yuv420p" if kind == "mp4" and r.yuv_ok else "rgb24"
+    # yuv420p made on the GPU is the cheapest to pipe; otherwise the RGBA readback as it is
+    fmt = "yuv420p" if kind == "mp4" and r.yuv_ok else "rgba"
     try:
         with encode.open_sink(output, opts.width, opts.height, loaded[0].fps, crf=opts.crf,
                               preset=opts.preset, input_format=fmt) as sink:
@@ -355,8 +361,8 @@ def render(
             bar = make_progress(progress, sc.length, os.path.basename(os.fspath(output)))
             try:
                 for n, (_, tiles, labels) in enumerate(sc.frames(), 1):
-                    r.draw(tiles, labels, still=sc.still)
-                    sink.write(r.yuv420p() if fmt == "yuv420p" else r.rgba()[:, :, :3])
+                    r.draw(tiles, labels)
+                    sink.write(r.yuv420p() if fmt == "yuv420p" else r.rgba())
                     if bar:
                         bar.update(n)
             finally:

@@ -58,7 +58,7 @@ def _background(clip, options, renderer):
         t.rows = t.rows[:0]
         t.dirty = None
     renderer.resize(options.width, options.height)
-    renderer.draw(tiles, still=False)
+    renderer.draw(tiles)
     return renderer.rgb().astype(np.int16)
 
 
@@ -138,7 +138,7 @@ def _moved_joint_frame(path, frame, joint, pixels, renderer):
     t.rows = rows
     t.dirty = None
     renderer.resize(opts.width, opts.height)
-    renderer.draw(tiles, labels, still=False)
+    renderer.draw(tiles, labels)
     return renderer.rgb()
 
 
@@ -168,7 +168,7 @@ def test_golden_tolerance_survives_another_rasteriser(renderer):
     tiles[0].camera = cam.shifted(half_pixel)
     tiles[0].dirty = None
     renderer.resize(opts.width, opts.height)
-    renderer.draw(tiles, labels, still=False)
+    renderer.draw(tiles, labels)
     shifted = renderer.rgb()
     assert np.abs(shifted.astype(int) - golden).max() > 20
     noise = np.random.default_rng(0).integers(-6, 7, shifted.shape)
@@ -259,3 +259,40 @@ def test_frames_rejects_bad_input_before_the_first_frame(walk):
         render.frames(walk, SMALL, start=5000)  # not iterated: the error is eager
     with pytest.raises(IndexError):
         render.frames(walk, SMALL, indices=[101])
+
+
+def test_follow_camera_scrolls_the_floor_and_caches_it_exactly(walk, renderer):
+    """Under a follow camera the grid moves with the world; the incrementally drawn frames (base
+    reused, grid and touched rectangles redrawn) equal frames drawn on their own."""
+    opts = SMALL.replace(camera="follow")
+    seq = list(render.frames(walk, opts, renderer=renderer))
+    for k in (3, 50, 100):
+        alone = next(render.frames(walk, opts, indices=[k], renderer=renderer))
+        np.testing.assert_array_equal(seq[k], alone)
+    bg = [_background(walk, opts.replace(start=k, end=k + 1), renderer) for k in (0, 100)]
+    assert np.abs(bg[0] - bg[1]).max() > 20
+
+
+def test_zero_frame_clip_is_a_clear_error(tmp_path):
+    text = WALK.read_text()
+    head = text[: text.index("Frames:")]
+    path = tmp_path / "clip.bvh"
+    path.write_text(head + "Frames: 0\nFrame Time: 0.0333333\n")
+    out = tmp_path / "clip.mp4"
+    with pytest.raises(RenderError, match=r"clip\.bvh: no frames to render \(Frames: 0\)"):
+        render.render(path, out, SMALL, progress=False)
+    with pytest.raises(RenderError, match="no frames to render"):
+        render.frames(path, SMALL)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("fps, expected", [(None, 50), (120, 120)])
+def test_gif_of_a_120fps_clip_plays_in_real_time(tmp_path, walk, renderer, fps, expected):
+    """Browsers slow GIF delays under 2 cs to 10 cs: unasked, a fast clip goes out at 50 fps."""
+    clip = walk[:25].resample(120.0)  # one second
+    out = tmp_path / "fast.gif"
+    render.render(clip, out, SMALL.replace(width=64, height=48, fps=fps), renderer=renderer, progress=False)
+    frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(out))
+    assert frames == pytest.approx(expected, abs=2)
+    if fps is None:  # asked for 120, it is kept: 1 cs delays, as fast as a GIF can be
+        assert seconds == pytest.approx(1.0, abs=0.05)
