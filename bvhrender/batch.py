@@ -31,6 +31,7 @@ from multiprocessing.connection import wait
 from pathlib import Path
 
 from .clip import load
+from .encode import check_frame_size
 from .errors import BVHRenderError, OutputError, RenderError
 from .options import RenderOptions
 from .render import render
@@ -407,6 +408,7 @@ def run(
     Workers are spawned, so a script calling this must do so under ``if __name__ == "__main__":``.
     """
     started = time.perf_counter()
+    check_frame_size(fmt, options.width, options.height)  # once, not as every file's failure
     if report is not None:
         Path(report).parent.mkdir(parents=True, exist_ok=True)  # fail now, not after the work
     relatives = discover(in_dir, pattern)

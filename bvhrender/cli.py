@@ -17,7 +17,7 @@ from typing import Any
 import click
 
 from .errors import BVHRenderError
-from .options import CAMERAS, LAYOUTS, STYLES, UPS, VIEWS, RenderOptions, parse_size
+from .options import CAMERAS, LAYOUTS, PRESETS, STYLES, UPS, VIEWS, RenderOptions, parse_size
 
 _DEFAULTS = RenderOptions()
 
@@ -77,7 +77,8 @@ def render_options(f: Callable) -> Callable:
         (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,
                            help="Multisampling on top of the built-in anti-aliasing (slow on CPUs).")),
         (("--crf",), dict(type=click.IntRange(0, 51), default=_DEFAULTS.crf, show_default=True, help="H.264 quality: lower is better and larger.")),
-        (("--preset",), dict(default=_DEFAULTS.preset, show_default=True, help="x264 preset (ultrafast ... veryslow).")),
+        (("--preset",), dict(type=click.Choice(PRESETS), default=_DEFAULTS.preset, show_default=True,
+                             help="x264 speed against file size.")),
         (("--layout",), dict(type=click.Choice(LAYOUTS), default=_DEFAULTS.layout, show_default=True,
                              help="Several clips: side by side, or overlaid in one scene.")),
     ]

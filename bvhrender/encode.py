@@ -50,11 +50,10 @@ import imageio_ffmpeg
 import numpy as np
 
 from .errors import OutputError
+from .options import PRESETS
 
 Kind = Literal["mp4", "gif", "png"]
 KINDS: tuple[Kind, ...] = ("mp4", "gif", "png")
-PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower",
-           "veryslow", "placebo")
 INPUT_FORMATS = {"mp4": ("yuv420p", "rgb24", "rgba"), "gif": ("rgb24", "rgba"), "png": ("rgb24", "rgba")}
 
 # BT.601 limited range on 8-bit RGB: yuv = YUV_OFFSET + YUV_MATRIX @ rgb (rgb in 0..255).
@@ -110,6 +109,14 @@ def check_writable(path: str | os.PathLike) -> None:
         os.remove(probe)
     except OSError as e:
         raise OutputError(f"cannot write to output folder {folder!r}: {e.strerror}") from None
+
+
+def check_frame_size(kind: Kind, width: int, height: int) -> None:
+    """Fail early for a frame size the output cannot take (H.264 in yuv420p needs even sides)."""
+    if width < 1 or height < 1:
+        raise OutputError(f"bad frame size {width}x{height}")
+    if kind == "mp4" and (width % 2 or height % 2):
+        raise OutputError(f"MP4 needs an even width and height, not {width}x{height}")
 
 
 def rgb_to_yuv420p(rgb: np.ndarray) -> np.ndarray:
@@ -392,10 +399,7 @@ def open_sink(
     fmt = input_format or ("yuv420p" if kind == "mp4" else "rgb24")
     if fmt not in INPUT_FORMATS[kind]:
         raise OutputError(f"{kind} output takes {', '.join(INPUT_FORMATS[kind])} frames, not {fmt!r}")
-    if width < 1 or height < 1:
-        raise OutputError(f"bad frame size {width}x{height}")
-    if (kind == "mp4" or fmt == "yuv420p") and (width % 2 or height % 2):
-        raise OutputError(f"MP4 needs an even width and height, not {width}x{height}")
+    check_frame_size("mp4" if fmt == "yuv420p" else kind, width, height)
 
     args = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-nostats", "-y",
             "-f", "rawvideo", "-pix_fmt", fmt, "-s", f"{width}x{height}", "-framerate", _frame_rate(fps)]

@@ -13,6 +13,8 @@ CAMERAS = ("fit", "follow", "fixed")
 VIEWS = ("front", "side", "top")
 UPS = ("auto", "y", "z")
 LAYOUTS = ("side", "overlay")
+PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower",
+           "veryslow", "placebo")  # x264's
 
 _NAMED_COLORS = {
     "black": "#000000", "white": "#ffffff", "gray": "#808080", "grey": "#808080",
@@ -86,6 +88,8 @@ class RenderOptions:
             raise RenderError(f"--msaa must be 0, 2, 4 or 8, got {self.msaa}")
         if not 0 <= self.crf <= 51:
             raise RenderError(f"--crf must be between 0 and 51, got {self.crf}")
+        if self.preset not in PRESETS:
+            raise RenderError(f"unknown x264 preset {self.preset!r}; choose from {', '.join(PRESETS)}")
         parse_color(self.background)
         parse_color(self.color)
 

@@ -191,8 +191,8 @@ class _Scene:
             lead = self._held(self.surveys[group[0]].roots)
             track = camera.smooth_track(lead, self.up, max(3, round(self.fps)))
             boxes = [self._held(b) - track[:, None, :] for b in boxes]
-        merged = np.concatenate([_merged(b) for b in boxes])
-        merged = merged + np.array([[-self.pad], [self.pad]])
+        pad = max(self.figures[i].max_radius for i in group)  # this tile's figures, in their units
+        merged = np.concatenate([_merged(b) for b in boxes]) + np.array([[-pad], [pad]])
         return camera.make_rig(o.camera, camera.box_corners(merged), self.up, aspect,
                                azimuth=o.azimuth, elevation=o.elevation,
                                distance=o.distance if distance is None else distance,
@@ -348,9 +348,13 @@ def render(
     opts = _options(options, overrides)
     kind = encode.output_kind(output)
     encode.check_writable(output)
+    encode.check_frame_size(kind, opts.width, opts.height)
     loaded = _clips(clips, opts, max_fps=GIF_MAX_FPS if kind == "gif" else None)
-    if kind == "mp4" and (opts.width % 2 or opts.height % 2):
-        raise OutputError(f"MP4 needs an even width and height, not {opts.width}x{opts.height}")
+    length = max(len(c) for c in loaded)
+    if kind == "png" and length > 1 and not encode.is_sequence(output):
+        stem = os.path.splitext(os.fspath(output))[0]
+        raise OutputError(f"{os.fspath(output)!r} is one image but the render has {length} frames: "
+                          f"use a pattern such as {stem}_%05d.png, or one frame with --start N --end N+1")
     r, own = _renderer(renderer, opts)
     # yuv420p made on the GPU is the cheapest to pipe; otherwise the RGBA readback as it is
     fmt = "yuv420p" if kind == "mp4" and r.yuv_ok else "rgba"

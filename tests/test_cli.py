@@ -132,3 +132,11 @@ def test_bad_bvh_through_the_render_command(tmp_path):
     out = tmp_path / "bad.mp4"
     assert_one_line_error(run(bad, "-o", out), "bad.bvh:10:")
     assert not out.exists() and [p.name for p in tmp_path.iterdir()] == ["bad.bvh"]
+
+
+def test_output_problems_are_caught_before_any_work(tmp_path):
+    assert_one_line_error(run(WALK, "-o", tmp_path / "still.png"), "is one image but the render has 101 frames")
+    assert run(WALK, "-o", tmp_path / "still.png", "--start", "10", "--end", "11", "-q").returncode == 0
+    assert_one_line_error(run(WALK, "-o", tmp_path / "odd.mp4", "--size", "101x100"), "even width and height")
+    assert run(WALK, "-o", tmp_path / "x.mp4", "--preset", "fastest").returncode == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["still.png"]
