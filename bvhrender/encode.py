@@ -414,7 +414,9 @@ def open_sink(
         args += ["-c:v", "libx264", "-preset", preset, "-crf", str(crf), "-pix_fmt", "yuv420p",
                  "-colorspace", "smpte170m", "-color_range", "tv", "-movflags", "+faststart", "-f", "mp4"]
     elif kind == "gif":
-        args += ["-vf", "split[a][b];[a]palettegen[p];[b][p]paletteuse", "-loop", "0", "-f", "gif"]
+        # Alpha is dropped first: a frame's alpha says nothing about transparency (GL leaves
+        # whatever the blending made), and palettegen would turn low alpha into holes.
+        args += ["-vf", "format=rgb24,split[a][b];[a]palettegen[p];[b][p]paletteuse", "-loop", "0", "-f", "gif"]
     else:
         args += ["-c:v", "png", "-pix_fmt", "rgb24", "-start_number", "0", "-f", "image2"]
     return Sink(path, kind, width, height, fmt, args)

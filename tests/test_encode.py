@@ -294,3 +294,16 @@ def test_png_sequence_makes_its_folder_and_removes_it_on_failure(tmp_path):
             sink.write(frame)
             raise KeyboardInterrupt
     assert not (tmp_path / "c").exists()
+
+
+@pytest.mark.parametrize("name", ["clip.gif", "frames_%02d.png"])
+def test_alpha_in_rgba_frames_is_ignored(tmp_path, name):
+    # GL leaves arbitrary alpha in its framebuffer; it must never become transparency
+    frame = np.zeros((48, 64, 4), np.uint8)
+    frame[..., :3] = (40, 120, 200)
+    with open_sink(tmp_path / name, 64, 48, 10, input_format="rgba") as sink:
+        for _ in range(3):
+            sink.write(frame)
+    first = tmp_path / name.replace("%02d", "00")
+    decoded = np.frombuffer(list(imageio_ffmpeg.read_frames(str(first)))[1], np.uint8).reshape(48, 64, 3)
+    assert np.abs(decoded.astype(int) - (40, 120, 200)).max() <= 8
