@@ -55,7 +55,7 @@ def main() -> None:
         longest = sorted(clips, key=lambda p: (len(clips[p]), p.stat().st_size), reverse=True)[:3]
         for path in longest:
             clip = clips[path]
-            parse = best_of(lambda: bvhrender.load(path))
+            parse = best_of(lambda path=path: bvhrender.load(path))
             fk = best_of(clip.world_positions)
             print(f"{path.name:45s} {clip.num_frames:5d} frames x {len(clip.names):3d} points: "
                   f"parse {parse * 1e3:7.1f} ms, FK {fk * 1e3:7.1f} ms")

@@ -201,7 +201,7 @@ def main() -> None:
         images[(w, h)] = list(render.frames(clip, RenderOptions(width=w, height=h), renderer=renderer))
 
     results: dict[tuple, dict[str, list[float]]] = {s: {} for s in sizes}
-    for rep in range(repeats):
+    for _ in range(repeats):
         for w, h in sizes:
             opts = RenderOptions(width=w, height=h)
             r = results[(w, h)]

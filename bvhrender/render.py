@@ -171,7 +171,7 @@ class _Scene:
         self.still = all(r.still for r in rigs)
         # Each tile its own floor (under its own clips) and scale for the grid, shadows and fog.
         self.stages, self.fades = [], []
-        for (vp, group), rig in zip(self.tiles, rigs):
+        for (_, group), rig in zip(self.tiles, rigs):
             size = max(sizes[i] for i in group)
             self.stages.append(gl.Stage(parse_color(o.background), tuple(upv), min(grounds[i] for i in group),
                                         scene.grid_spacing(size), size, min_px=0.6, bones=o.style != "points"))
@@ -221,7 +221,7 @@ class _Scene:
                 per_tile.append((tile_rows, self._dirty(rig, vp, tile_rows, shift, self.stages[t]), shift))
             for j, k in enumerate(chunk):
                 tiles = []
-                for t, ((vp, group), rig) in enumerate(zip(self.tiles, self.rigs)):
+                for t, ((vp, _), rig) in enumerate(zip(self.tiles, self.rigs)):
                     tile_rows, dirty, shift = per_tile[t]
                     cam = rig.base if rig.still else rig.base.shifted(shift[j])
                     stage = self.stages[t]
