@@ -130,7 +130,7 @@ class Clip:
 
     @cached_property
     def _bounds(self) -> np.ndarray:
-        if self.num_frames == 0:
+        if self.num_frames == 0 or self.skeleton.num_channels == 0:  # one pose, however many frames
             rest = self.rest_positions()
             return np.stack([rest.min(axis=0), rest.max(axis=0)])
         lo = np.full(3, np.inf)
@@ -146,7 +146,7 @@ class Clip:
         return self._bounds.copy()
 
     def _sample_positions(self) -> np.ndarray:
-        if self.num_frames == 0:
+        if self.num_frames == 0 or self.skeleton.num_channels == 0:
             return self.rest_positions()[None]
         picks = np.unique(np.linspace(0, self.num_frames - 1, min(self.num_frames, _SAMPLE_FRAMES)).astype(int))
         return self.world_positions(picks)

@@ -12,8 +12,9 @@ from .clip import Clip
 # Figure heights that a standing person has in each unit; the first match names the guess.
 _UNIT_GUESSES = (
     (0.5, 3.0, "metres"),
-    (3.0, 30.0, "decimetres or inches-like units (CMU)"),
-    (30.0, 300.0, "centimetres"),
+    (3.0, 30.0, "decimetres, or the CMU converters' units"),
+    (30.0, 100.0, "inches"),
+    (100.0, 300.0, "centimetres"),
     (300.0, 3000.0, "millimetres"),
 )
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from dataclasses import dataclass
 
@@ -13,6 +14,7 @@ CAMERAS = ("fit", "follow", "fixed")
 VIEWS = ("front", "side", "top")
 UPS = ("auto", "y", "z")
 LAYOUTS = ("side", "overlay")
+MIN_FPS, MAX_FPS = 0.01, 1000.0  # beyond these ffmpeg cannot express the rate or nothing plays it
 PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower",
            "veryslow", "placebo")  # x264's
 
@@ -24,7 +26,7 @@ _NAMED_COLORS = {
 
 
 def parse_color(text: str) -> tuple[float, float, float]:
-    """``#rgb``, ``#rrggbb`` or a basic colour name to linear-free sRGB floats in [0, 1]."""
+    """``#rgb``, ``#rrggbb`` or a basic colour name to sRGB floats in [0, 1]."""
     value = _NAMED_COLORS.get(text.strip().lower(), text.strip())
     m = re.fullmatch(r"#?([0-9a-fA-F]{3}|[0-9a-fA-F]{6})", value)
     if not m:
@@ -36,14 +38,11 @@ def parse_color(text: str) -> tuple[float, float, float]:
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """``1280x720`` to (width, height); both at least 16 pixels."""
+    """``1280x720`` to (width, height); ``RenderOptions`` checks the range."""
     m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
     if not m:
         raise RenderError(f"not a size: {text!r} (use WIDTHxHEIGHT, e.g. 1280x720)")
-    w, h = int(m.group(1)), int(m.group(2))
-    if not (16 <= w <= 8192 and 16 <= h <= 8192):
-        raise RenderError(f"size {w}x{h} out of range (16 to 8192 pixels a side)")
-    return w, h
+    return int(m.group(1)), int(m.group(2))
 
 
 @dataclass(frozen=True)
@@ -82,8 +81,13 @@ class RenderOptions:
             raise RenderError(f"unknown view {self.view!r}; choose from {', '.join(VIEWS)}")
         if not (16 <= self.width <= 8192 and 16 <= self.height <= 8192):
             raise RenderError(f"size {self.width}x{self.height} out of range (16 to 8192 pixels a side)")
-        if self.fps is not None and not self.fps > 0:
-            raise RenderError(f"--fps must be positive, got {self.fps}")
+        if self.fps is not None and not MIN_FPS <= self.fps <= MAX_FPS:
+            raise RenderError(f"--fps must be between {MIN_FPS} and {MAX_FPS:g}, got {self.fps}")
+        for field in ("azimuth", "elevation"):
+            if getattr(self, field) is not None and not math.isfinite(getattr(self, field)):
+                raise RenderError(f"--{field} must be a finite number of degrees, got {getattr(self, field)}")
+        if self.distance is not None and not (math.isfinite(self.distance) and self.distance > 0):
+            raise RenderError(f"--distance must be a positive number of file units, got {self.distance}")
         if self.msaa not in (0, 2, 4, 8):
             raise RenderError(f"--msaa must be 0, 2, 4 or 8, got {self.msaa}")
         if not 0 <= self.crf <= 51:

@@ -140,3 +140,11 @@ def test_output_problems_are_caught_before_any_work(tmp_path):
     assert_one_line_error(run(WALK, "-o", tmp_path / "odd.mp4", "--size", "101x100"), "even width and height")
     assert run(WALK, "-o", tmp_path / "x.mp4", "--preset", "fastest").returncode == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["still.png"]
+
+
+@pytest.mark.parametrize("height, unit", [(1.7, "metres"), (17.0, "decimetres"), (68.0, "inches"),
+                                          (175.0, "centimetres"), (1750.0, "millimetres"), (0.01, "unknown")])
+def test_unit_guess_for_a_person(height, unit):
+    from bvhrender.info import guess_units
+
+    assert guess_units(height).startswith(unit)

@@ -86,3 +86,11 @@ def test_up_axis_of_real_captures(path):
     # SOURCES.md: the MakeHuman rigs and video2bvh are Z-up, every other file Y-up.
     z_up = path.name.startswith(("makehuman_", "video2bvh_"))
     assert bvhrender.load(path).up_axis() == ("z" if z_up else "y")
+
+
+def test_a_skeleton_without_channels_is_one_pose_however_many_frames():
+    text = "HIERARCHY\nROOT a\n{\n OFFSET 1 2 3\n CHANNELS 0\n End Site\n {\n  OFFSET 0 5 0\n }\n}\nMOTION\nFrames: 2000000000\nFrame Time: 0.04\n"
+    clip = bvhrender.loads(text)
+    assert len(clip) == 2_000_000_000
+    np.testing.assert_allclose(clip.bounds(), [[1, 2, 3], [1, 7, 3]])  # at once, not frame by frame
+    assert clip.up_axis() == "y"
