@@ -31,7 +31,7 @@ from multiprocessing.connection import wait
 from pathlib import Path
 
 from .clip import load
-from .encode import check_frame_size
+from .encode import check_frame_size, check_writable, make_folders, remove_empty
 from .errors import BVHRenderError, OutputError, RenderError
 from .options import RenderOptions
 from .render import render
@@ -237,21 +237,27 @@ class _FrameReporter:
 def _render_job(job: Job, options: RenderOptions, positions: str, renderer, conn) -> Record:
     started = time.perf_counter()
     output = Path(job.output)
+    made: list[Path] = []  # folders this job created, deepest first; removed again (if empty) on failure
+    done = False
     _STOP.deferring = True
     try:
         completion_path(output).unlink(missing_ok=True)  # a re-render is incomplete until done
-        output.parent.mkdir(parents=True, exist_ok=True)
         clip = load(job.input, positions)
         if not len(clip):
             raise OutputError(f"{job.input}: no frames to render (Frames: 0)")
+        if output.name != PNG_PATTERN:  # a PNG sequence's sink makes (and on failure removes) its folders
+            made = make_folders(output.parent)
         stats = render(clip, job.output, options, renderer=renderer, progress=_FrameReporter(conn))
         if output.name == PNG_PATTERN:
             completion_path(output).touch()
+        done = True
     except Exception as e:  # one bad file never stops the rest
         return Record(job.input, job.output, "failed", _failure_message(job.input, e),
                       seconds=round(time.perf_counter() - started, 3))
     finally:
         _STOP.deferring = False
+        if not done:
+            remove_empty(made)
     return Record(job.input, job.output, "rendered", None, stats.frames, round(time.perf_counter() - started, 3))
 
 
@@ -411,6 +417,7 @@ def run(
     check_frame_size(fmt, options.width, options.height)  # once, not as every file's failure
     if report is not None:
         Path(report).parent.mkdir(parents=True, exist_ok=True)  # fail now, not after the work
+        check_writable(report)
     relatives = discover(in_dir, pattern)
     if not relatives and not quiet:
         print(f"no files match {pattern} under {in_dir}", file=sys.stderr)

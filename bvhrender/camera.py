@@ -40,13 +40,9 @@ class Camera:
         """World to camera (4, 4): camera looks down its -Z, +Y up on screen."""
         return self._view
 
-    def projection(self, flip_y: bool = True) -> np.ndarray:
-        """Camera to clip (4, 4), GL depth range; ``flip_y`` puts the picture's top in row 0."""
-        if flip_y:
-            return self._projection
-        p = self._projection.copy()
-        p[1, 1] = -p[1, 1]
-        return p
+    def projection(self) -> np.ndarray:
+        """Camera to clip (4, 4), GL depth range, Y flipped so the picture's top is row 0."""
+        return self._projection
 
     @cached_property
     def _view(self) -> np.ndarray:
@@ -100,11 +96,6 @@ class Rig:
     @property
     def still(self) -> bool:
         return self.track is None
-
-    def at(self, frame: int) -> Camera:
-        if self.track is None:
-            return self.base
-        return self.base.shifted(self.track[min(frame, len(self.track) - 1)])
 
 
 def orbit(up_axis: str, azimuth: float, elevation: float, front: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -199,7 +199,7 @@ def check_clip(
             elif not path.is_file():
                 result.frames.append(FrameResult(index, False, note=f"no golden image {path}; run with --update"))
             else:
-                result.frames.append(_compare(iio.imread(path)[..., :3], image, index, failures, settings.tolerance))
+                result.frames.append(_check_frame(path, image, index, failures, settings.tolerance))
         if update:
             for stale in set(golden.glob("frame_*.png")) - {golden / frame_file(i) for i in frames}:
                 stale.unlink()
@@ -208,6 +208,25 @@ def check_clip(
         result.error = str(e)
     result.seconds = time.perf_counter() - started
     return result
+
+
+def _check_frame(path: Path, image: np.ndarray, index: int, failures: Path,
+                 tolerance: float | None) -> FrameResult:
+    """One frame against the golden image at ``path``: a golden image that cannot be read, or
+    one of another size, fails this frame alone (the rest of the run goes on)."""
+    try:
+        expected = np.asarray(iio.imread(path))
+    except Exception as e:  # noqa: BLE001 - PIL/imageio raise OSError, ValueError, SyntaxError...
+        return FrameResult(index, False, note=f"golden image {path} unreadable: {e}")
+    if expected.ndim == 2:
+        expected = np.stack([expected] * 3, axis=-1)
+    if expected.ndim != 3:
+        return FrameResult(index, False, note=f"golden image {path} unreadable: shape {expected.shape}")
+    if expected.shape[:2] != image.shape[:2]:
+        (gh, gw), (rh, rw) = expected.shape[:2], image.shape[:2]
+        return FrameResult(index, False,
+                           note=f"sizes differ: golden image {path} is {gw}x{gh}, the render {rw}x{rh}")
+    return _compare(expected[..., :3], image, index, failures, tolerance)
 
 
 def _compare(expected: np.ndarray, image: np.ndarray, index: int, failures: Path,

@@ -159,6 +159,15 @@ def info_command(clip: str, positions: str, as_json: bool) -> None:
 # --- dataset commands (batch, check, sheet) ---
 
 
+def _shard(ctx: click.Context, param: click.Parameter, value: str | None) -> tuple[int, int] | None:
+    from .batch import parse_shard
+
+    try:
+        return parse_shard(value) if value is not None else None
+    except BVHRenderError as e:
+        raise click.BadParameter(str(e).removeprefix(f"--shard {value!r}: ")) from None
+
+
 @cli.command("batch")
 @click.argument("in_dir", type=click.Path(file_okay=False, exists=True))
 @click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
@@ -168,20 +177,26 @@ def info_command(clip: str, positions: str, as_json: bool) -> None:
 @click.option("--glob", "pattern", default="**/*.bvh", show_default=True, help="Which files, relative to IN_DIR.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
               help="Worker processes, each with its own GL context [default: the CPUs this process may use].")
-@click.option("--shard", default=None, metavar="K/N",
+@click.option("--shard", default=None, metavar="K/N", callback=_shard,
               help="Render only shard K of N (K from 0 to N-1), chosen by a hash of each relative path.")
 @click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
 @render_options
 @_positions_option
 @click.option("-q", "--quiet", is_flag=True, help="No progress bar and no summary line.")
-def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None, shard: str | None,
-                  skip_existing: bool, report: str | None, options: RenderOptions, positions: str, quiet: bool) -> None:
+def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None,
+                  shard: tuple[int, int] | None, skip_existing: bool, report: str | None, options: RenderOptions,
+                  positions: str, quiet: bool) -> None:
     """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
     from . import batch
+    from .encode import check_frame_size
 
+    try:
+        check_frame_size(fmt, options.width, options.height)  # wrong usage, before any work
+    except BVHRenderError as e:
+        raise click.BadParameter(str(e), param_hint="'--size'") from None
     summary = batch.run(in_dir, out_dir, options, fmt=fmt, pattern=pattern, jobs=jobs,
-                        shard=batch.parse_shard(shard) if shard else None, skip_existing=skip_existing,
+                        shard=shard, skip_existing=skip_existing,
                         report=report, positions=positions, quiet=quiet)
     if summary.failed:
         sys.exit(1)
@@ -252,6 +267,9 @@ def sheet_command(clip: str, output: str, frames: str, every: str | None, column
     """Put key frames of CLIP side by side (or in a grid) in one labelled PNG."""
     from . import sheet
 
+    ctx = click.get_current_context()
+    if every is not None and ctx.get_parameter_source("frames") is not click.core.ParameterSource.DEFAULT:
+        raise click.UsageError("--frames and --every are mutually exclusive: give one or the other", ctx)
     count, picks = sheet.parse_frame_choice(frames)
     width, height = sheet.write_sheet(clip, output, options, positions=positions, count=count, every=every,
                                       frames=picks, columns=columns,

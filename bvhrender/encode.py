@@ -187,7 +187,7 @@ class Sink:
         # Absolute, so ffmpeg never reads a "name:" prefix as a protocol.
         folder, name = os.path.split(os.path.abspath(self.path))
         self._folder, self._name = folder, name
-        self._made = _make_folders(folder) if self._sequence else []
+        self._made = make_folders(folder) if self._sequence else []
         if kind == "png":
             # No '%' from the user's pattern here: image2 would expand it in the folder name too.
             self._temp = os.path.join(folder, f".bvhrender-png.tmp-{secrets.token_hex(4)}")
@@ -357,17 +357,15 @@ class Sink:
                 os.remove(self._temp)
             except FileNotFoundError:
                 pass
-        for folder in self._made:  # deepest first; only folders this sink made, and only empty
-            try:
-                os.rmdir(folder)
-            except OSError:
-                break
+        remove_empty(self._made)
 
 
-def _make_folders(folder: str) -> list[str]:
-    """Create ``folder`` and any missing parents; the ones created, deepest first."""
+def make_folders(folder: str | os.PathLike) -> list[str]:
+    """Create ``folder`` and any missing parents; the ones created, deepest first (for
+    ``remove_empty`` to take back if what goes in them fails)."""
+    folder = os.path.abspath(folder)
     missing = []
-    while not os.path.isdir(folder):
+    while not os.path.isdir(folder) and os.path.dirname(folder) != folder:
         missing.append(folder)
         folder = os.path.dirname(folder)
     if missing:
@@ -376,6 +374,15 @@ def _make_folders(folder: str) -> list[str]:
         except OSError as e:
             raise OutputError(f"cannot create output folder {missing[0]!r}: {e.strerror}") from None
     return missing
+
+
+def remove_empty(folders: list[str]) -> None:
+    """Remove ``folders`` (deepest first), stopping at the first that is not empty."""
+    for folder in folders:
+        try:
+            os.rmdir(folder)
+        except OSError:
+            break
 
 
 def open_sink(

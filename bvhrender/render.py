@@ -48,9 +48,20 @@ def _options(options: RenderOptions | None, overrides: dict) -> RenderOptions:
     return base.replace(**overrides) if overrides else base
 
 
-def _clips(clips: ClipLike | Sequence[ClipLike], options: RenderOptions, max_fps: float | None = None) -> list[Clip]:
+class _Selection(list):
+    """The clips to render (a list of Clip) and, per clip, where its selection starts on the
+    capture's own clock: ``starts`` in seconds, ``frame_times`` the capture's frame time."""
+
+    def __init__(self, clips, starts, frame_times):
+        super().__init__(clips)
+        self.starts = list(starts)
+        self.frame_times = list(frame_times)
+
+
+def _clips(clips: ClipLike | Sequence[ClipLike], options: RenderOptions, max_fps: float | None = None) -> _Selection:
     """Load paths, apply --start/--end, and resample every clip to the output rate: ``fps`` if
-    given, else the first clip's, lowered to ``max_fps``."""
+    given, else the first clip's, lowered to ``max_fps``. The result remembers each selection's
+    start on its capture's clock, for the labels."""
     items = list(clips) if isinstance(clips, (list, tuple)) else [clips]
     if not items:
         raise ValueError("no clips to render")
@@ -60,8 +71,29 @@ def _clips(clips: ClipLike | Sequence[ClipLike], options: RenderOptions, max_fps
             where = c.source if c.source != "<string>" else c.name
             raise RenderError(f"{where}: no frames to render (Frames: 0)")
     selected = [c.select(options.start, options.end) for c in loaded]
+    starts = [0.0 if options.start is None else c.frame_number(options.start, name="start") * c.frame_time
+              for c in loaded]
     fps = options.fps or (selected[0].fps if max_fps is None else min(selected[0].fps, max_fps))
-    return [c if abs(c.fps - fps) < 1e-9 * fps else c.resample(fps) for c in selected]
+    return _Selection([c if abs(c.fps - fps) < 1e-9 * fps else c.resample(fps) for c in selected],
+                      starts, [c.frame_time for c in loaded])
+
+
+def capture_time(start: float, frame_time: float, k: int, fps: float) -> tuple[int, float]:
+    """Output frame ``k`` (at ``fps``) of a selection starting ``start`` seconds into a capture
+    with this ``frame_time``: the capture's own frame number and time, as labels show them."""
+    t = start + k / fps
+    return round(t / frame_time), t
+
+
+def _fit(text: str, width: int, scale: int, keep: int = 0) -> str:
+    """``text`` shortened with "..." so its mask is at most ``width`` pixels wide, keeping room
+    for ``keep`` more characters after it."""
+    from .font import ADVANCE
+
+    room = max(0, (width // scale + 1) // ADVANCE - keep)  # characters that fit
+    if len(text) <= room:
+        return text
+    return text[: room - 3] + "..." if room > 3 else text[:room]
 
 
 @dataclass
@@ -126,6 +158,9 @@ class _Scene:
         self.options = o
         self.clips = clips
         self.fps = clips[0].fps
+        # where each selection starts on its capture's clock (a plain list of clips: at 0)
+        self.starts = list(getattr(clips, "starts", [0.0] * len(clips)))
+        self.frame_times = list(getattr(clips, "frame_times", [c.frame_time for c in clips]))
         self.length = max(len(c) for c in clips)
         self.up = clips[0].up_axis() if o.up == "auto" else o.up
         upv = camera.UP[self.up]
@@ -175,12 +210,13 @@ class _Scene:
             size = max(sizes[i] for i in group)
             self.stages.append(gl.Stage(parse_color(o.background), tuple(upv), min(grounds[i] for i in group),
                                         scene.grid_spacing(size), size, min_px=0.6, bones=o.style != "points"))
-            reach = max(float(np.ptp(self.surveys[i].boxes.reshape(-1, 3) @ self._floor_axes().T, axis=0).max())
+            reach = max(float(np.ptp(self.surveys[i].boxes.reshape(-1, 3) @ self._floor_basis().T, axis=0).max())
                         for i in group)
             self.fades.append(max(2.2 * size, 0.6 * reach if rig.still else 0.0))
+        self._layout_labels()
 
-    def _floor_axes(self) -> np.ndarray:
-        """Two world axes spanning the floor."""
+    def _floor_basis(self) -> np.ndarray:
+        """The two world unit axes spanning the floor, as the rows of a (2, 3) array."""
         return np.eye(3)[[i for i in range(3) if self.upv[i] == 0]]
 
     def _rig(self, group: list[int], aspect: float, front, distance: float | None) -> camera.Rig:
@@ -259,25 +295,52 @@ class _Scene:
         rect[behind] = (vp[0], vp[1], vp[0] + vp[2], vp[1] + vp[3])
         return np.floor(rect).astype(np.int64)
 
-    def _labels(self, k: int) -> list:
+    def _stamp(self, i: int, k: int) -> str:
+        """Output frame ``k`` named on clip ``i``'s capture clock: its own frame number and time."""
+        frame, t = capture_time(self.starts[i], self.frame_times[i], k, self.fps)
+        return f"frame {frame}  {t:.2f} s"
+
+    def _layout_labels(self) -> None:
+        """Each label's fixed part, fitted to its tile and rasterised once: (x, y, mask or None,
+        clip whose clock stamps it or None, width it may take, colour)."""
         from .font import LINE_HEIGHT, text_mask
 
-        o, gl = self.options, self.gl
-        sc = _label_scale(o.height)
-        stamp = f"frame {k}  {k / self.fps:.2f} s"
-        out = []
+        o = self.options
+        sc = self.label_scale = _label_scale(o.height)
+        margin = 6 * sc
+        self.label_parts = []
         if self.overlay:
-            lines = [(c.name, col) for c, col in zip(self.clips, self.colors)]
+            room = o.width - 2 * margin
+            for n, (c, col) in enumerate(zip(self.clips, self.colors)):
+                self.label_parts.append((margin, 5 * sc + n * LINE_HEIGHT * sc,
+                                         text_mask(_fit(c.name, room, sc), sc), None, room, col))
             if o.label:
-                lines.append((stamp, _LABEL_COLOR))
-            for n, (text, col) in enumerate(lines):
-                out.append(gl.Label(text_mask(text, sc), 6 * sc, 5 * sc + n * LINE_HEIGHT * sc, col, sc))
-            return out
-        for (vp, group) in self.tiles:
-            if not (len(self.tiles) > 1 or o.label):
-                continue
-            text = self.clips[group[0]].name + (f"  {stamp}" if o.label else "")
-            out.append(gl.Label(text_mask(text, sc), vp[0] + 6 * sc, vp[1] + 5 * sc, _LABEL_COLOR, sc))
+                self.label_parts.append((margin, 5 * sc + len(self.clips) * LINE_HEIGHT * sc, None, 0, room,
+                                         _LABEL_COLOR))
+            return
+        if not (len(self.tiles) > 1 or o.label):
+            return
+        for vp, group in self.tiles:
+            i = group[0]
+            room = vp[2] - 2 * margin
+            keep = len("  " + self._stamp(i, self.length - 1)) if o.label else 0  # the widest stamp
+            name = _fit(self.clips[i].name, room, sc, keep)
+            mask = text_mask(name + ("  " if o.label else ""), sc) if name else None
+            self.label_parts.append((vp[0] + margin, vp[1] + 5 * sc, mask, i if o.label else None, room,
+                                     _LABEL_COLOR))
+
+    def _labels(self, k: int) -> list:
+        from .font import text_mask
+
+        sc, gl = self.label_scale, self.gl
+        out = []
+        for x, y, mask, stamped, room, col in self.label_parts:
+            if stamped is not None:
+                stamp = text_mask(self._stamp(stamped, k), sc)
+                if mask is not None:  # one blank font column between, as in one string
+                    stamp = np.concatenate([mask, np.zeros((mask.shape[0], sc), np.float32), stamp], axis=1)
+                mask = stamp
+            out.append(gl.Label(mask[:, : max(room, 0)], x, y, col, sc))
         return out
 
 
@@ -349,6 +412,9 @@ def render(
     kind = encode.output_kind(output)
     encode.check_writable(output)
     encode.check_frame_size(kind, opts.width, opts.height)
+    if kind == "gif" and opts.fps and opts.fps > GIF_MAX_FPS:
+        raise OutputError(f"GIF plays at most {GIF_MAX_FPS:g} fps (browsers slow shorter frame delays); "
+                          f"use --fps {GIF_MAX_FPS:g} or less, or .mp4")
     loaded = _clips(clips, opts, max_fps=GIF_MAX_FPS if kind == "gif" else None)
     length = max(len(c) for c in loaded)
     if kind == "png" and length > 1 and not encode.is_sequence(output):

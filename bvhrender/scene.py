@@ -17,8 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .camera import UP
-
 ROW = 12  # float32s per instance
 LEFT, CENTRE, RIGHT = 1, 0, -1
 
@@ -235,8 +233,3 @@ def grid_spacing(size: float) -> float:
         if m * 10**exp >= target * 0.7:
             return float(m * 10**exp)
     return float(10 ** (exp + 1))
-
-
-def up_height(points: np.ndarray, up_axis: str) -> np.ndarray:
-    """Height of points along the up axis."""
-    return np.asarray(points) @ UP[up_axis]

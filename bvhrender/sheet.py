@@ -109,6 +109,7 @@ def make_sheet(
     """The sheet as an (H, W, 3) uint8 image. Key frames: ``frames`` (output frame numbers),
     else one ``every`` interval, else ``count`` evenly spaced."""
     from .gl import Renderer
+    from .render import capture_time
     from .render import frames as render_frames
 
     styles = styles or [options.style]
@@ -122,7 +123,8 @@ def make_sheet(
         raise RenderError(f"frame {picks[-1]} is past the end ({length} frames)")
     columns = min(columns or len(picks), len(picks))
     start = 0.0 if options.start is None else clip.frame_number(options.start, name="start") * clip.frame_time
-    labels = [[f"frame {round((start + i / fps) * clip.fps)}", f"{start + i / fps:.2f} s"] for i in picks]
+    stamps = [capture_time(start, clip.frame_time, i, fps) for i in picks]
+    labels = [[f"frame {frame}", f"{t:.2f} s"] for frame, t in stamps]
     rows, captions = [], []
     with Renderer(options.width, options.height, msaa=options.msaa) as renderer:  # one GL context
         for style in styles:

@@ -245,3 +245,65 @@ def test_a_worker_that_dies_fails_only_its_file(tmp_path):
     assert records["big.bvh"]["status"] == "failed" and "worker process died" in records["big.bvh"]["error"]
     assert all(records[p.name]["status"] == "rendered" for p in small)
     assert not (out / "big.mp4").exists()
+
+
+# -- folders, usage errors, the report --------------------------------------------------------------
+def empty_folders(root: Path) -> list[str]:
+    return sorted(d.relative_to(root).as_posix() for d in root.rglob("*") if d.is_dir() and not any(d.iterdir()))
+
+
+@pytest.mark.parametrize("fmt", ["png", "mp4"])
+def test_failed_files_leave_no_empty_folders(tmp_path, fmt):
+    src, out = tmp_path / "in", tmp_path / "out"
+    write_bvh(src / "ok" / "good.bvh", 4)
+    (src / "a").mkdir(parents=True)
+    (src / "a" / "bad.bvh").write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n")
+    write_bvh(src / "zero.bvh", rows=[])
+    result = bvhrender("batch", str(src), "-o", str(out), "--format", fmt, "--jobs", "2", *SIZE)
+    assert result.returncode == 1, result.stderr
+    assert "rendered 1, skipped 0, failed 2" in result.stderr
+    assert empty_folders(out) == []
+    assert sorted(p.name for p in out.iterdir()) == ["ok"]
+
+
+def test_a_failed_render_removes_the_folder_batch_made(tmp_path, monkeypatch):
+    clip = write_bvh(tmp_path / "take.bvh", 4)
+    out = tmp_path / "out" / "deep" / "take.mp4"
+    (tmp_path / "out").mkdir()
+
+    def broken(*args, **kwargs):
+        assert out.parent.is_dir()  # made before rendering
+        raise batch.OutputError("ffmpeg said no")
+
+    monkeypatch.setattr(batch, "render", broken)
+    record = batch._render_job(Job(str(clip), str(out)), batch.RenderOptions(), "auto", None, None)
+    assert record.status == "failed" and "ffmpeg said no" in record.error
+    assert [p.name for p in (tmp_path / "out").iterdir()] == []  # out/deep removed, out (not batch's) kept
+
+
+@pytest.mark.parametrize("args, option", [(["--shard", "2/2"], "--shard"), (["--shard", "x"], "--shard"),
+                                          (["--size", "161x120"], "--size")])
+def test_usage_errors_exit_2(tmp_path, args, option):
+    write_bvh(tmp_path / "in" / "take.bvh", 4)
+    result = bvhrender("batch", str(tmp_path / "in"), "-o", str(tmp_path / "out"), *args)
+    assert result.returncode == 2, result.stderr
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error:")]
+    assert len(errors) == 1 and f"'{option}'" in errors[0], result.stderr
+    assert "Traceback" not in result.stderr and not (tmp_path / "out").exists()
+
+
+def test_odd_size_is_fine_for_png(tmp_path):
+    write_bvh(tmp_path / "in" / "take.bvh", 3)
+    result = bvhrender("batch", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--format", "png",
+                       "--size", "33x21")
+    assert result.returncode == 0, result.stderr
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs /proc, where nobody can create files")
+def test_unwritable_report_fails_before_any_work(tmp_path):
+    write_bvh(tmp_path / "in" / "take.bvh", 4)
+    result = bvhrender("batch", str(tmp_path / "in"), "-o", str(tmp_path / "out"),
+                       "--report", "/proc/bvhrender-run.json", *SIZE)
+    assert result.returncode == 1
+    assert "/proc" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "out").exists()

@@ -171,3 +171,29 @@ def test_folder_of_clips_with_junit(golden, tmp_path):
     assert cases[("nested/a", "frame 26")].find("failure") is None
     assert cases[("b", "frame 26")].find("failure") is not None
     assert "broken.bvh:" in cases[("broken", "render")].find("error").get("message")
+
+
+def test_unreadable_or_resized_golden_image_fails_only_its_frame(golden, tmp_path):
+    clip, gdir = golden
+    src = tmp_path / "clips"
+    src.mkdir()
+    for name in ("a", "b"):
+        shutil.copy(clip, src / f"{name}.bvh")
+        shutil.copytree(gdir, tmp_path / "g" / name)
+    truncated = tmp_path / "g" / "a" / "frame_00013.png"
+    truncated.write_bytes(truncated.read_bytes()[:200])
+    resized = tmp_path / "g" / "a" / "frame_00026.png"
+    iio.imwrite(resized, iio.imread(resized)[:60, :80])
+    junit = tmp_path / "report.xml"
+    result = bvhrender("check", str(src), "--golden", str(tmp_path / "g"), "--junit", str(junit),
+                       "--out", str(tmp_path / "failures"))
+    assert result.returncode == 1, result.stdout + result.stderr
+    failed = [line for line in result.stdout.splitlines() if line.startswith("FAIL")]
+    assert len(failed) == 2, result.stdout
+    assert f"golden image {truncated} unreadable: " in failed[0]
+    assert "sizes differ" in failed[1] and "80x60" in failed[1] and "160x120" in failed[1]
+    suite = ET.parse(junit).getroot().find("testsuite")
+    cases = {(c.get("classname"), c.get("name")): c for c in suite.findall("testcase")}
+    assert len(cases) == 8  # both clips, every frame
+    assert [k for k, c in cases.items() if c.find("failure") is not None] == [("a", "frame 13"), ("a", "frame 26")]
+    assert not any(c.find("error") is not None for c in cases.values())

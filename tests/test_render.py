@@ -286,7 +286,7 @@ def test_zero_frame_clip_is_a_clear_error(tmp_path):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("fps, expected", [(None, 50), (120, 120)])
+@pytest.mark.parametrize("fps, expected", [(None, 50), (50, 50), (25, 25)])
 def test_gif_of_a_120fps_clip_plays_in_real_time(tmp_path, walk, renderer, fps, expected):
     """Browsers slow GIF delays under 2 cs to 10 cs: unasked, a fast clip goes out at 50 fps."""
     clip = walk[:25].resample(120.0)  # one second
@@ -294,5 +294,78 @@ def test_gif_of_a_120fps_clip_plays_in_real_time(tmp_path, walk, renderer, fps, 
     render.render(clip, out, SMALL.replace(width=64, height=48, fps=fps), renderer=renderer, progress=False)
     frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(out))
     assert frames == pytest.approx(expected, abs=2)
-    if fps is None:  # asked for 120, it is kept: 1 cs delays, as fast as a GIF can be
-        assert seconds == pytest.approx(1.0, abs=0.05)
+    assert seconds == pytest.approx(1.0, abs=0.05)
+
+
+@pytest.mark.parametrize("fps", [51, 120])
+def test_gif_faster_than_browsers_play_is_refused_before_any_work(tmp_path, fps):
+    out = tmp_path / "fast.gif"
+    # a clip that does not exist: the refusal must come before anything is loaded
+    with pytest.raises(OutputError, match=r"GIF plays at most 50 fps .*--fps 50 or less, or \.mp4"):
+        render.render(tmp_path / "missing.bvh", out, SMALL.replace(fps=fps), progress=False)
+    assert list(tmp_path.iterdir()) == []
+
+
+def _label_texts(sc, k):
+    """The masks of frame ``k``'s labels."""
+    return [lab.mask for lab in sc._labels(k)]
+
+
+@pytest.mark.parametrize("start, fps, k, text", [
+    (50, None, 0, "frame 50  2.08 s"),
+    (50, None, 1, "frame 51  2.13 s"),
+    ("2.5s", None, 0, "frame 60  2.50 s"),  # the first frame at or after 2.5 s
+    (50, 12, 1, "frame 52  2.17 s"),  # resampled: the capture's own frame at that time
+    (None, None, 7, "frame 7  0.29 s"),
+])
+def test_label_names_the_captures_own_frame_and_time(walk, start, fps, k, text):
+    from bvhrender.font import text_mask
+
+    opts = SMALL.replace(width=480, height=240, start=start, end=70, fps=fps, label=True)
+    sc = render._Scene(render._clips(walk, opts), opts)
+    (mask,) = _label_texts(sc, k)
+    assert np.array_equal(mask, text_mask(f"{walk.name}  {text}", render._label_scale(240)))
+
+
+def test_side_by_side_labels_stay_inside_their_tiles(walk, monkeypatch):
+    from bvhrender import font
+
+    zombie = load(ZOMBIE)
+    opts = RenderOptions(width=480, height=240, layout="side", label=True, start=10, end=40)
+    sc = render._Scene(render._clips([walk, zombie], opts), opts)
+    calls = []
+    real = font.text_mask
+    monkeypatch.setattr(font, "text_mask", lambda text, scale=1: calls.append(text) or real(text, scale))
+    for k in range(len(sc.clips[0])):
+        labels = sc._labels(k)
+        for lab, (vp, _) in zip(labels, sc.tiles):
+            assert vp[0] <= lab.x and lab.x + lab.mask.shape[1] + lab.shadow <= vp[0] + vp[2]
+    # the names were shortened with an ellipsis, the stamp kept whole
+    assert np.array_equal(sc._labels(0)[0].mask, real("bvhtoolbox_walk01...  frame 10  0.42 s", 1))
+    # only the stamps are rasterised per frame; the names were once, when the scene was made
+    assert calls and not any(walk.name[:10] in c or zombie.name[:10] in c for c in calls)
+
+
+def test_a_label_too_long_for_its_tile_is_cut_at_the_tile(walk):
+    opts = RenderOptions(width=96, height=120, layout="side", label=True, start=10, end=12)
+    sc = render._Scene(render._clips([walk, walk], opts), opts)
+    for lab, (vp, _) in zip(sc._labels(1), sc.tiles):
+        assert lab.x + lab.mask.shape[1] + lab.shadow <= vp[0] + vp[2]
+
+
+def test_overlay_names_fit_the_frame(walk):
+    zombie = load(ZOMBIE)
+    opts = RenderOptions(width=160, height=120, layout="overlay", label=True, end=3)
+    sc = render._Scene(render._clips([walk, zombie], opts), opts)
+    labels = sc._labels(2)
+    assert len(labels) == 3
+    assert all(lab.x + lab.mask.shape[1] <= 160 - lab.x for lab in labels)
+
+
+@pytest.mark.parametrize("path", [WALK, ZOMBIE])
+def test_floor_basis_spans_the_floor(path):
+    opts = SMALL
+    sc = render._Scene(render._clips(path, opts), opts)
+    basis = sc._floor_basis()
+    assert basis.shape == (2, 3)
+    assert np.allclose(basis @ sc.upv, 0) and np.allclose(basis @ basis.T, np.eye(2))

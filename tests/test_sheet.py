@@ -100,3 +100,13 @@ def test_sheet_refuses_a_video_name_before_any_work(tmp_path):
     result = bvhrender("sheet", str(clip), "-o", str(tmp_path / "sheet.mp4"))
     assert result.returncode == 1 and "one PNG" in result.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.bvh"]
+
+
+@pytest.mark.parametrize("frames", ["4", "0,2"])
+def test_frames_and_every_are_mutually_exclusive(tmp_path, frames):
+    clip = write_bvh(tmp_path / "walk.bvh", 5)
+    result = bvhrender("sheet", str(clip), "-o", str(tmp_path / "sheet.png"), "--frames", frames, "--every", "1s")
+    assert result.returncode == 2, result.stderr
+    assert [line for line in result.stderr.splitlines() if line.startswith("Error:")] == [
+        "Error: --frames and --every are mutually exclusive: give one or the other"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["walk.bvh"]
