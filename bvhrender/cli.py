@@ -54,36 +54,46 @@ def _size(ctx: click.Context, param: click.Parameter, value: str) -> tuple[int, 
         raise click.BadParameter(str(e)) from None
 
 
-def render_options(f: Callable) -> Callable:
-    """Add every render option to a command and hand it one ``options: RenderOptions``."""
-    specs: list[tuple[tuple[str, ...], dict[str, Any]]] = [
-        (("--style",), dict(type=click.Choice(STYLES), default=_DEFAULTS.style, show_default=True,
-                            help="bones: shaded capsules and joints; points: a sphere per joint; sticks: a line per bone.")),
-        (("--size",), dict(default=f"{_DEFAULTS.width}x{_DEFAULTS.height}", show_default=True,
-                           callback=_size, help="Frame size WIDTHxHEIGHT in pixels.")),
-        (("--fps",), dict(type=float, default=None, help="Output frame rate [default: the clip's]; another rate resamples by time.")),
-        (("--start",), dict(default=None, help="First frame: a frame number (120) or seconds (2.5s).")),
-        (("--end",), dict(default=None, help="Stop before this frame number or time (seconds with 's').")),
-        (("--camera",), dict(type=click.Choice(CAMERAS), default=_DEFAULTS.camera, show_default=True,
-                             help="fit: frame the whole clip; follow: track the root; fixed: --azimuth/--elevation/--distance.")),
-        (("--azimuth",), dict(type=float, default=None, help="Camera angle about the up axis, degrees.")),
-        (("--elevation",), dict(type=float, default=None, help="Camera angle above the ground, degrees.")),
-        (("--distance",), dict(type=float, default=None, help="Camera distance from the target, file units [default: fit].")),
-        (("--view",), dict(type=click.Choice(VIEWS), default=None, help="Look from the front, the side or the top.")),
-        (("--up",), dict(type=click.Choice(UPS), default=_DEFAULTS.up, show_default=True, help="The up axis of the capture.")),
-        (("--bg", "background"), dict(default=_DEFAULTS.background, show_default=True, help="Background colour (#rrggbb or a name).")),
-        (("--color",), dict(default=_DEFAULTS.color, show_default=True, help="Skeleton colour (#rrggbb or a name).")),
-        (("--label/--no-label",), dict(default=_DEFAULTS.label, show_default=True, help="Draw the clip name and frame/time on the frames.")),
-        (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,
-                           help="Multisampling on top of the built-in anti-aliasing (slow on CPUs).")),
-        (("--crf",), dict(type=click.IntRange(0, 51), default=_DEFAULTS.crf, show_default=True, help="H.264 quality: lower is better and larger.")),
-        (("--preset",), dict(type=click.Choice(PRESETS), default=_DEFAULTS.preset, show_default=True,
-                             help="x264 speed against file size.")),
-        (("--layout",), dict(type=click.Choice(LAYOUTS), default=_DEFAULTS.layout, show_default=True,
-                             help="Several clips: side by side, or overlaid in one scene.")),
-    ]
-    names = {"style", "size", "fps", "start", "end", "camera", "azimuth", "elevation", "distance", "view",
-             "up", "background", "color", "label", "msaa", "crf", "preset", "layout"}
+_PICTURE_OPTIONS: list[tuple[tuple[str, ...], dict[str, Any]]] = [
+    (("--style",), dict(type=click.Choice(STYLES), default=_DEFAULTS.style, show_default=True,
+                        help="bones: shaded capsules and joints; points: a sphere per joint; sticks: a line per bone.")),
+    (("--size",), dict(default=f"{_DEFAULTS.width}x{_DEFAULTS.height}", show_default=True,
+                       callback=_size, help="Frame size WIDTHxHEIGHT in pixels.")),
+    (("--fps",), dict(type=float, default=None, help="Output frame rate [default: the clip's]; another rate resamples by time.")),
+    (("--start",), dict(default=None, help="First frame: a frame number (120) or seconds (2.5s).")),
+    (("--end",), dict(default=None, help="Stop before this frame number or time (seconds with 's').")),
+    (("--camera",), dict(type=click.Choice(CAMERAS), default=_DEFAULTS.camera, show_default=True,
+                         help="fit: frame the whole clip; follow: track the root; fixed: --azimuth/--elevation/--distance.")),
+    (("--azimuth",), dict(type=float, default=None, help="Camera angle about the up axis, degrees.")),
+    (("--elevation",), dict(type=float, default=None, help="Camera angle above the ground, degrees.")),
+    (("--distance",), dict(type=float, default=None, help="Camera distance from the target, file units [default: fit].")),
+    (("--view",), dict(type=click.Choice(VIEWS), default=None, help="Look from the front, the side or the top.")),
+    (("--up",), dict(type=click.Choice(UPS), default=_DEFAULTS.up, show_default=True, help="The up axis of the capture.")),
+    (("--bg", "background"), dict(default=_DEFAULTS.background, show_default=True, help="Background colour (#rrggbb or a name).")),
+    (("--color",), dict(default=_DEFAULTS.color, show_default=True, help="Skeleton colour (#rrggbb or a name).")),
+    (("--label/--no-label",), dict(default=_DEFAULTS.label, show_default=True, help="Draw the clip name and frame/time on the frames.")),
+    (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,
+                       help="Multisampling on top of the built-in anti-aliasing (slow on CPUs).")),
+]
+
+_VIDEO_OPTIONS: list[tuple[tuple[str, ...], dict[str, Any]]] = [
+    (("--crf",), dict(type=click.IntRange(0, 51), default=_DEFAULTS.crf, show_default=True, help="H.264 quality: lower is better and larger.")),
+    (("--preset",), dict(type=click.Choice(PRESETS), default=_DEFAULTS.preset, show_default=True,
+                         help="x264 speed against file size.")),
+    (("--layout",), dict(type=click.Choice(LAYOUTS), default=_DEFAULTS.layout, show_default=True,
+                         help="Several clips: side by side, or overlaid in one scene.")),
+]
+
+
+def _dest(decls: tuple[str, ...]) -> str:
+    """The keyword click passes for an option: its explicit name, else its first flag's."""
+    named = [d for d in decls if not d.startswith("-")]
+    return named[0] if named else decls[0].lstrip("-").split("/")[0].replace("-", "_")
+
+
+def _with_options(f: Callable, specs: list[tuple[tuple[str, ...], dict[str, Any]]]) -> Callable:
+    """Add the options in ``specs`` to a command and hand it one ``options: RenderOptions``."""
+    names = [_dest(decls) for decls, _ in specs]
 
     @functools.wraps(f)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -99,6 +109,16 @@ def render_options(f: Callable) -> Callable:
     for decls, attrs in reversed(specs):
         wrapper = click.option(*decls, **attrs)(wrapper)
     return wrapper
+
+
+def render_options(f: Callable) -> Callable:
+    """Every render option, the encoder's included (render, batch)."""
+    return _with_options(f, _PICTURE_OPTIONS + _VIDEO_OPTIONS)
+
+
+def picture_options(f: Callable) -> Callable:
+    """The options that decide what a frame looks like (check, sheet: they write PNGs)."""
+    return _with_options(f, _PICTURE_OPTIONS)
 
 
 @click.group(
@@ -221,7 +241,7 @@ def _explicit_options(ctx: click.Context) -> set[str]:
 @click.option("--glob", "pattern", default="**/*.bvh", show_default=True, help="Which files, when CLIPS is a folder.")
 @click.option("--tolerance", type=click.FloatRange(0, 1), default=None,
               help="Fraction of pixels that may differ [default: the golden set's, else imagediff.MAX_BAD].")
-@render_options
+@picture_options
 @_positions_option
 def check_command(clips: str, golden: str, frames: str | None, update: bool, failures: str, junit: str | None,
                   pattern: str, tolerance: float | None, options: RenderOptions, positions: str) -> None:
@@ -260,7 +280,7 @@ def check_command(clips: str, golden: str, frames: str | None, update: bool, fai
 @click.option("--columns", type=click.IntRange(min=1), default=None, help="Panels per row [default: all in one row].")
 @click.option("--styles", default=None,
               help="Several styles, one block of rows each, e.g. points,sticks [default: --style].")
-@render_options
+@picture_options
 @_positions_option
 def sheet_command(clip: str, output: str, frames: str, every: str | None, columns: int | None, styles: str | None,
                   options: RenderOptions, positions: str) -> None:
