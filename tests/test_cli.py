@@ -153,4 +153,4 @@ def test_unit_guess_for_a_person(height, unit):
 def test_png_writing_commands_take_no_encoder_options(tmp_path):
     for command in ("check", "sheet"):
         result = run(command, WALK, "--golden" if command == "check" else "-o", tmp_path / "g", "--crf", "18")
-        assert result.returncode == 2 and "No such option: --crf" in result.stderr
+        assert result.returncode == 2 and "No such option '--crf'" in result.stderr
