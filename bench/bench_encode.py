@@ -16,7 +16,8 @@ import time
 
 import numpy as np
 
-from bvhrender.encode import open_sink, rgb_to_yuv420p
+from bvhrender.encode import open_sink
+from bvhrender.yuv import from_rgb as rgb_to_yuv420p
 
 SIZES = ((640, 480), (1280, 720))
 

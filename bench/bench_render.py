@@ -13,7 +13,6 @@ process start, and peak memory for a 100,000-frame 60-joint synthetic clip.
 from __future__ import annotations
 
 import argparse
-import importlib
 import os
 import statistics
 import subprocess
@@ -30,39 +29,32 @@ FALLBACK = ROOT / "fixtures" / "bvhtoolbox_walk01_sci_e007.bvh"
 SIZES = ((640, 480), (1280, 720))
 
 
-def _modules():
-    # the module, not the package's render() function of the same name
-    render = importlib.import_module("bvhrender.render")
-    from bvhrender import encode, gl
-    from bvhrender.clip import load
-    from bvhrender.options import RenderOptions
-
-    return render, encode, gl, load, RenderOptions
-
-
 def render_only(clip, opts, renderer) -> float:
-    render, *_ = _modules()
-    sc = render._Scene(render._clips(clip, opts), opts)
-    renderer.resize(opts.width, opts.height, opts.msaa)
+    """Frames/s of drawing and the GPU yuv readback alone: the public Scene, no encoder."""
+    import bvhrender
+
+    scene = bvhrender.prepare(clip, opts)
     start = time.perf_counter()
-    for _, tiles, labels in sc.frames():
-        renderer.draw(tiles, labels)
+    for frame in scene.frames():
+        renderer.draw(frame)
         renderer.yuv420p()
-    return sc.length / (time.perf_counter() - start)
+    return scene.length / (time.perf_counter() - start)
 
 
 def encode_only(images, width, height, fps, out) -> float:
-    _, encode, *_ = _modules()
+    from bvhrender.encode import open_sink
+
     start = time.perf_counter()
-    with encode.open_sink(out, width, height, fps, input_format="rgb24") as sink:
+    with open_sink(out, width, height, fps, input_format="rgb24") as sink:
         for im in images:
             sink.write(im)
     return len(images) / (time.perf_counter() - start)
 
 
 def end_to_end(clip, opts, renderer, out) -> float:
-    render, *_ = _modules()
-    stats = render.render(clip, out, opts, renderer=renderer, progress=False)
+    import bvhrender
+
+    stats = bvhrender.render(clip, out, opts, renderer=renderer)
     return stats.frames / stats.seconds
 
 
@@ -94,7 +86,8 @@ def matplotlib_fps(clip, width, height, out, frames=240) -> float | None:
     except ImportError:
         print("matplotlib not installed: skipping its comparison (pip install matplotlib)")
         return None
-    _, encode, *_ = _modules()
+    from bvhrender.encode import open_sink
+
     pos = clip.world_positions(slice(0, frames))
     lo, hi = pos.min(axis=(0, 1)), pos.max(axis=(0, 1))
     chains = _chains(clip.parents)
@@ -102,7 +95,7 @@ def matplotlib_fps(clip, width, height, out, frames=240) -> float | None:
     fig = plt.figure(figsize=(width / 100, height / 100), dpi=100)
     ax = fig.add_subplot(111, projection="3d")
     start = time.perf_counter()
-    with encode.open_sink(out, width, height, clip.fps, input_format="rgb24") as sink:
+    with open_sink(out, width, height, clip.fps, input_format="rgb24") as sink:
         for f in range(len(pos)):
             ax.clear()
             ax.set_xlim(lo[0], hi[0])
@@ -124,11 +117,7 @@ def matplotlib_fps(clip, width, height, out, frames=240) -> float | None:
 
 
 def ten_frames_from_start(path: Path, out: str) -> float:
-    code = (
-        "import importlib; from bvhrender.clip import load; "
-        "importlib.import_module('bvhrender.render').render("
-        f"load({str(path)!r})[:10], {out!r}, width=640, height=480, progress=False)"
-    )
+    code = f"import bvhrender; bvhrender.render(bvhrender.load({str(path)!r})[:10], {out!r}, width=640, height=480)"
     start = time.perf_counter()
     subprocess.run([sys.executable, "-c", code], check=True)
     return time.perf_counter() - start
@@ -139,7 +128,8 @@ def synthetic_clip(frames: int, joints: int):
     from bvhrender.clip import Clip
     from bvhrender.skeleton import Skeleton
 
-    names, parents, offsets, channels = ["Hips"], [-1], [(0.0, 90.0, 0.0)], [("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")]
+    root_channels = ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
+    names, parents, offsets, channels = ["Hips"], [-1], [(0.0, 90.0, 0.0)], [root_channels]
     limbs = 5
     per = (joints - 1) // limbs
     for limb in range(limbs):
@@ -164,11 +154,13 @@ def synthetic_clip(frames: int, joints: int):
 
 
 def memory_child(frames: int, out: str) -> None:
-    render, *_ = _modules()
+    import bvhrender
+
     clip = synthetic_clip(frames, 60)
-    stats = render.render(clip, out, width=320, height=240, progress=False)
+    stats = bvhrender.render(clip, out, width=320, height=240)
     # VmHWM, not getrusage: Linux carries ru_maxrss over fork and exec from the parent
-    peak = next(int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM")) / 1024
+    with open("/proc/self/status") as status:
+        peak = next(int(line.split()[1]) for line in status if line.startswith("VmHWM")) / 1024
     print(f"{stats.frames} {stats.seconds:.1f} {peak:.0f}")
 
 
@@ -183,22 +175,24 @@ def main() -> None:
     if args.memory_child:
         memory_child(args.memory_child, args.out)
         return
-    render, encode, gl, load, RenderOptions = _modules()
+    import bvhrender
+    from bvhrender import RenderOptions
+
     sizes = SIZES[:1] if args.quick else SIZES
     repeats = 1 if args.quick else args.repeats
     mem_frames = 20_000 if args.quick else args.memory_frames
 
     path = CAPTURE if CAPTURE.is_file() else FALLBACK
-    clip = load(path)
+    clip = bvhrender.load(path)
     print(f"capture: {path.name}, {len(clip)} frames at {clip.fps:g} fps, {len(clip.names)} points; "
           f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}")
     tmp = tempfile.mkdtemp(prefix="bvhrender-bench-")
     out = os.path.join(tmp, "out.mp4")
-    renderer = gl.Renderer(*sizes[0])
-    print(f"GL: {renderer.ctx.info['GL_RENDERER']}")
+    renderer = bvhrender.Renderer(*sizes[0])
+    print(f"GL: {renderer.renderer}")
     images = {}
     for w, h in sizes:
-        images[(w, h)] = list(render.frames(clip, RenderOptions(width=w, height=h), renderer=renderer))
+        images[(w, h)] = list(bvhrender.frames(clip, RenderOptions(width=w, height=h), renderer=renderer))
 
     results: dict[tuple, dict[str, list[float]]] = {s: {} for s in sizes}
     for _ in range(repeats):
@@ -225,7 +219,8 @@ def main() -> None:
     mpl = matplotlib_fps(clip, 640, 480, out)
     if mpl:
         e2e = statistics.median(results[(640, 480)]["end-to-end"])
-        print(f"\nmatplotlib 3-D animation 640x480: {mpl:.0f} frames/s; bvhrender is {e2e / mpl:.1f}x (target >= 4x of ~55)")
+        print(f"\nmatplotlib 3-D animation 640x480: {mpl:.0f} frames/s; "
+              f"bvhrender is {e2e / mpl:.1f}x (target >= 4x of ~55)")
 
     times = [ten_frames_from_start(FALLBACK, out) for _ in range(5)]
     print(f"\n10-frame clip from process start: median {statistics.median(times):.2f} s, "

@@ -6,17 +6,52 @@
     bvhrender.render(clip, "walk.mp4", style="sticks")
     for image in bvhrender.frames(clip[:10]):   # (H, W, 3) uint8
         ...
+    scene = bvhrender.prepare(clip, width=640, height=480)   # the pipeline's middle, public
+    frame = scene.frame(0)                      # what the renderer draws: pure data
+
+The names below are imported on first use, so ``import bvhrender`` (and the command line's
+start) costs nothing until they are needed.
 """
 
-from .clip import Clip, load, loads
-from .errors import BVHError, BVHRenderError, OutputError, RenderError
-from .options import RenderOptions
-from .render import frames, render  # binds the functions over the submodule of the same name
-from .skeleton import Skeleton
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
+
+_EXPORTS = {
+    "BVHError": "errors", "BVHRenderError": "errors", "OptionError": "errors", "OutputError": "errors",
+    "RenderError": "errors",
+    "Clip": "clip", "load": "clip", "loads": "clip",
+    "ReadOptions": "options", "RenderOptions": "options", "Time": "options",
+    "Scene": "scene", "prepare": "scene",
+    "Renderer": "gl",
+    "RenderStats": "pipeline", "frames": "pipeline", "render": "pipeline",
+    "Skeleton": "skeleton",
+}
 __all__ = [
-    "BVHError", "BVHRenderError", "Clip", "OutputError", "RenderError", "RenderOptions",
-    "Skeleton", "frames", "load", "loads", "render",
+    "BVHError", "BVHRenderError", "Clip", "OptionError", "OutputError", "ReadOptions", "RenderError", "RenderOptions",
+    "RenderStats", "Renderer", "Scene", "Skeleton", "Time", "frames", "load", "loads", "prepare", "render",
 ]
 
+if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
+    from .clip import Clip, load, loads
+    from .errors import BVHError, BVHRenderError, OptionError, OutputError, RenderError
+    from .gl import Renderer
+    from .options import ReadOptions, RenderOptions, Time
+    from .pipeline import RenderStats, frames, render
+    from .scene import Scene, prepare
+    from .skeleton import Skeleton
+
+
+def __getattr__(name: str) -> Any:
+    if name in _EXPORTS:
+        value = getattr(importlib.import_module(f".{_EXPORTS[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'bvhrender' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

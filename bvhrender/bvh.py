@@ -14,11 +14,10 @@ A BVH file is a small header followed by a large block of numbers:
     Frame Time: seconds
     F x C numbers, wrapped across lines in any way
 
-The header is read token by token by a recursive descent that mirrors this grammar; names
-are the rest of their line, so `JOINT Left Hip {` is called "Left Hip". The numbers may be
-hundreds of megabytes, so they are read as bytes in chunks of a few megabytes, each converted
-by one NumPy call into a preallocated array; only when NumPy refuses a chunk does a slow path
-look at its tokens one by one, to name the offending value and its line.
+The header is read in blocks, split into lines and tokens once, by a recursive descent that
+mirrors this grammar; names are the rest of their line, so `JOINT Left Hip {` is called "Left
+Hip". A pipe or device is read the same way, and may never end: a header over _MAX_HEADER bytes
+or _MAX_LINES lines is refused. The numbers after it are read by `bvh_motion`.
 
 Lines end with LF, CRLF or a lone CR, even mixed in one file, and are counted from 1 the way
 an editor shows them. Every malformed input raises `BVHError` with the file and line.
@@ -31,33 +30,26 @@ import io
 import os
 import re
 import stat
-import warnings
-from collections.abc import Iterator
-from itertools import islice
 from typing import BinaryIO, NoReturn
 
 import numpy as np
 
+from .bvh_motion import BINARY, DECIMAL, MAX_VALUE, NONFINITE, line_ends, out_of_range, quote, read_motion, short
 from .errors import BVHError
 from .skeleton import CHANNEL_NAMES, Skeleton
 
-_HEADER_BLOCK = 1 << 16  # first read; doubled until the whole header is in
-_CHUNK = 1 << 23  # motion bytes per NumPy call: big enough to amortise it, small next to the array
+_HEADER_BLOCK = 1 << 16  # header bytes per read
+_MAX_HEADER, _MAX_LINES = 1 << 26, 10**6  # no header is near as long: a stream past it never ends
 _MAX_DEPTH = 256  # joints nested deeper than this are surely broken (and would exhaust the stack)
 _MAX_FRAMES = 2**31 - 1  # so that even (F, 0) for a skeleton without channels fits NumPy
+_MIN_FRAME_TIME, _MAX_FRAME_TIME = 1e-6, 3600.0  # a megahertz to an hour a frame
 
-_LINE = re.compile(rb"[^\r\n]*(?:\r\n|\r|\n)|[^\r\n]+")
+_LINE_END = re.compile(rb"\r\n|\r|\n")
 # Braces are tokens even when glued to a word, and a colon ends one: `Frames:10`, `Time:0.04`.
 # (Names are not tokens but the rest of their line, so `mixamorig:Hips` is untouched.)
 _TOKEN = re.compile(r"[{}]|[^ \t\n\r\x0b\x0c{}:]*:|[^ \t\n\r\x0b\x0c{}:]+")
-_DATA_TOKEN = re.compile(rb"\r\n|[\r\n]|[^ \t\n\r\x0b\x0c]+")  # line ends too, to count lines
-_DECIMAL = r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
-_NONFINITE = r"[+-]?(?:inf(?:inity)?|nan)"
-_NUMBER = re.compile(f"{_DECIMAL}|{_NONFINITE}", re.IGNORECASE)  # what float() reads
-_DATA_DECIMAL = re.compile(_DECIMAL.encode())
-_DATA_NONFINITE = re.compile(_NONFINITE.encode(), re.IGNORECASE)
+_NUMBER = re.compile(f"{DECIMAL}|{NONFINITE}", re.IGNORECASE)  # what float() reads
 _INTEGER = re.compile(r"[+-]?[0-9]+")
-_BINARY = re.compile(rb"[\x00-\x08\x0e-\x1f]")  # control bytes no text editor writes
 _CANONICAL_CHANNEL = {name.lower(): name for name in CHANNEL_NAMES}
 _STRUCTURE = {"{", "}", "ROOT", "JOINT", "END", "OFFSET", "CHANNELS", "MOTION"}
 
@@ -78,70 +70,92 @@ def parse_file(path: str | os.PathLike) -> tuple[Skeleton, np.ndarray, float]:
     try:
         with open(path, "rb") as file:
             info = os.fstat(file.fileno())
-            if not stat.S_ISREG(info.st_mode):  # a pipe: short reads, size unknown
-                return parse(file.read(), source)
-            return _read(file, info.st_size, source)
+            size = info.st_size if stat.S_ISREG(info.st_mode) else None  # a pipe may never end
+            return _read(file, size, source)
     except OSError as error:
         raise BVHError(f"cannot read the file: {error.strerror or error}", source) from None
 
 
-def _read(stream: BinaryIO, size: int, source: str) -> tuple[Skeleton, np.ndarray, float]:
-    """Read the header from a growing prefix of the stream, then stream the numbers after it."""
-    prefix = b""
-    while True:
-        want = max(_HEADER_BLOCK, len(prefix))
-        block = stream.read(want)
-        if not prefix and (binary := _BINARY.search(block)):
-            raise BVHError("not a BVH text file", source, 1 + _line_ends(block[: binary.start()]))
-        prefix += block
-        at_eof = len(block) < want
-        complete = prefix if at_eof else prefix[: _complete_lines(prefix)]
-        try:
-            header = _Header(_Cursor(complete, at_eof), source)
-            skeleton, num_frames, frame_time = header.parse()
-            break
-        except _NeedMore:
-            continue
-    cursor = header.cursor
-    chunks = _chunks(prefix[cursor.end :], stream)
-    values = _read_motion(
-        chunks, num_frames, skeleton.num_channels, cursor.line + 1, size - cursor.end, source
-    )
+def _read(stream: BinaryIO, size: int | None, source: str) -> tuple[Skeleton, np.ndarray, float]:
+    """Read the header line by line, then stream the numbers after it; `size` is None where
+    the stream's length is unknown."""
+    lines = _Lines(stream, source)
+    skeleton, num_frames, frame_time = _Header(_Cursor(lines), source).parse()
+    head = lines.rest()
+    left = None if size is None else size - lines.read + len(head)
+    shape = num_frames, skeleton.num_channels
+    values = read_motion(head, stream, shape, lines.line + 1, left, source)
     return skeleton, values, frame_time
 
 
-def _complete_lines(prefix: bytes) -> int:
-    """Length of the prefix up to its last line end (a CR at the very end may be half a CRLF)."""
-    return max(prefix.rfind(b"\n") + 1, prefix.rfind(b"\r", 0, len(prefix) - 1) + 1)
+class _Lines:
+    """The stream's lines, read in blocks and each split off once (a CR that ends a block waits
+    for the next one, which may start with its LF); `line` counts the lines handed out."""
 
+    def __init__(self, stream: BinaryIO, source: str):
+        self._stream = stream
+        self._source = source
+        self._buffer = bytearray()
+        self._start = 0  # where the next line starts in the buffer
+        self._scan = 0  # where to look for its end: the bytes before hold none
+        self._eof = False
+        self.line = 0
+        self.read = 0  # bytes read from the stream
 
-def _line_ends(text: bytes) -> int:
-    return text.count(b"\n") + text.count(b"\r") - text.count(b"\r\n")
+    def next(self) -> bytes | None:
+        """The next line without its end, or None at the end of the stream."""
+        while (match := self._line_end()) is None:
+            if self._eof:
+                end = len(self._buffer)
+                return self._cut(end, end) if self._start < end else None
+            self._fill()
+        return self._cut(match.start(), match.end())
 
+    def rest(self) -> bytes:
+        """The bytes read past the last line handed out."""
+        return bytes(self._buffer[self._start :])
 
-def _quote(token: str | bytes) -> str:
-    text = token.decode("latin-1") if isinstance(token, bytes) else token
-    return repr(text if len(text) <= 30 else text[:30] + "...")
+    def _line_end(self) -> re.Match[bytes] | None:
+        match = _LINE_END.search(self._buffer, self._scan)
+        if match and match.end() == len(self._buffer) and match.group() == b"\r" and not self._eof:
+            return None  # perhaps half a CRLF
+        return match
 
+    def _cut(self, end: int, after: int) -> bytes:
+        line = bytes(self._buffer[self._start : end])
+        self._start = self._scan = after
+        self.line += 1
+        return line
 
-# --- the header --------------------------------------------------------------------------
-
-
-class _NeedMore(Exception):
-    """The header runs past the bytes read so far: read more and start again."""
+    def _fill(self) -> None:
+        """Read a block, first dropping the lines handed out from the buffer."""
+        if self.read >= _MAX_HEADER or self.line >= _MAX_LINES:  # (lines cost the most time)
+            size = f"{_MAX_HEADER >> 20} MiB" if self.read >= _MAX_HEADER else f"{_MAX_LINES} lines"
+            raise BVHError(f"the header is over {size} long", self._source, self.line + 1)
+        del self._buffer[: self._start]
+        self._scan = len(self._buffer) - self._buffer.endswith(b"\r")
+        self._start = 0
+        block = self._stream.read(_HEADER_BLOCK)
+        if not self.read and (binary := BINARY.search(block)):
+            line = 1 + line_ends(block[: binary.start()])
+            raise BVHError("not a BVH text file", self._source, line)
+        self.read += len(block)
+        self._eof = not block
+        self._buffer += block
 
 
 class _Cursor:
     """The header's tokens in file order; `line` is the line of the last one looked at."""
 
-    def __init__(self, text: bytes, complete: bool):
-        self._lines = _LINE.finditer(text)
-        self._complete = complete  # False: the text is only a prefix of the file
+    def __init__(self, lines: _Lines):
+        self._lines = lines
         self._text = ""  # the current line, decoded
         self._pos = 0
         self._match: re.Match[str] | None = None
-        self.line = 0
-        self.end = 0  # byte offset just past the current line
+
+    @property
+    def line(self) -> int:
+        return self._lines.line
 
     def peek(self) -> str | None:
         """The next token, or None at the end of the file."""
@@ -170,19 +184,16 @@ class _Cursor:
         return match and match.group()
 
     def _next_line(self) -> bool:
-        match = next(self._lines, None)
-        if match is None:
-            if not self._complete:
-                raise _NeedMore
+        raw = self._lines.next()
+        if raw is None:
             return False
-        raw = match.group().rstrip(b"\r\n")
-        if self.line == 0 and raw.startswith(codecs.BOM_UTF8):
+        if self.line == 1 and raw.startswith(codecs.BOM_UTF8):
             raw = raw[len(codecs.BOM_UTF8) :]
         try:
             self._text = raw.decode("utf-8")
         except UnicodeDecodeError:
             self._text = raw.decode("latin-1")
-        self._pos, self.line, self.end = 0, self.line + 1, match.end()
+        self._pos = 0
         return True
 
 
@@ -247,7 +258,7 @@ class _Header:
             elif token in (None, "MOTION"):
                 self._fail(f"missing '}}' to close {what} from line {line}")
             else:
-                self._fail(f"unexpected {_quote(self.cursor.peek())} in {what}")
+                self._fail(f"unexpected {quote(self.cursor.peek())} in {what}")
         self.cursor.take()
 
     def _end_site(self, parent: int) -> None:
@@ -269,7 +280,7 @@ class _Header:
         if token in (None, "MOTION"):
             self._fail(f"missing '}}' to close End Site from line {line}")
         if token != "}":
-            self._fail(f"expected '}}' to close End Site, got {_quote(self.cursor.peek())}")
+            self._fail(f"expected '}}' to close End Site, got {quote(self.cursor.peek())}")
         self.cursor.take()
 
     def _offset(self, index: int) -> None:
@@ -277,23 +288,24 @@ class _Header:
             self._expected("OFFSET")
         self.cursor.take()
         line = self.cursor.line
-        values = []
+        values, lines = [], []
         while (token := self.cursor.peek()) is not None and _NUMBER.fullmatch(token):
             values.append(float(token))
+            lines.append(self.cursor.line)
             self.cursor.take()
         if len(values) != 3:
             self._fail(f"expected 3 numbers after OFFSET, got {len(values)}", line)
         if not np.isfinite(values).all():
             self._fail("OFFSET values must be finite", line)
+        for value, at in zip(values, lines):
+            if abs(value) > MAX_VALUE:
+                self._fail(out_of_range(value), at)
         self.offsets[index] = values
 
     def _channels(self, index: int) -> None:
         self.cursor.take()
         line = self.cursor.line
-        count = self.cursor.peek()
-        if count is None or not _INTEGER.fullmatch(count):
-            self._expected("the number of channels", " after CHANNELS")
-        self.cursor.take()
+        count, wanted = self._whole("the number of channels", " after CHANNELS")
         names: list[str] = []
         while (name := _CANONICAL_CHANNEL.get((self.cursor.peek() or "").lower())) is not None:
             if name in names:
@@ -301,24 +313,20 @@ class _Header:
             names.append(name)
             self.cursor.take()
         token = self.cursor.peek()
-        if len(names) < int(count) and token is not None and token.upper() not in _STRUCTURE:
-            self._fail(f"unknown channel name {_quote(token)}")
-        if int(count) != len(names):
-            self._fail(f"CHANNELS {count} lists {len(names)} channel names", line)
+        if len(names) < wanted and token is not None and token.upper() not in _STRUCTURE:
+            self._fail(f"unknown channel name {quote(token)}")
+        if wanted != len(names):
+            self._fail(f"CHANNELS {short(count)} lists {len(names)} channel names", line)
         self.channels[index] = tuple(names)
         self.num_channels += len(names)
 
     def _frames(self) -> int:
         self._keyword("FRAMES:", "'Frames:'")
-        token = self.cursor.peek()
-        if token is None or not _INTEGER.fullmatch(token):
-            self._expected("a whole number", " after 'Frames:'")
-        self.cursor.take()
-        count = int(token)
+        token, count = self._whole("a whole number", " after 'Frames:'")
         if count < 0:
-            self._fail(f"Frames must not be negative, got {count}")
+            self._fail(f"Frames must not be negative, got {short(token)}")
         if count > _MAX_FRAMES:
-            self._fail(f"Frames {count} is more than any clip could have")
+            self._fail(f"Frames {short(token)} is more than any clip could have")
         return count
 
     def _frame_time(self) -> float:
@@ -330,9 +338,12 @@ class _Header:
         self.cursor.take()
         seconds = float(token)
         if not 0 < seconds < float("inf"):
-            self._fail(f"Frame Time must be a positive number, got {token}")
+            self._fail(f"Frame Time must be a positive number, got {short(token)}")
+        if not _MIN_FRAME_TIME <= seconds <= _MAX_FRAME_TIME:
+            span = f"{_MIN_FRAME_TIME:g} to {_MAX_FRAME_TIME:g} s"
+            self._fail(f"Frame Time {seconds!r} is out of range ({span})")
         if (extra := self.cursor.next_on_line()) is not None:
-            self._fail(f"unexpected {_quote(extra)} after Frame Time")
+            self._fail(f"unexpected {quote(extra)} after Frame Time")
         return seconds
 
     def _add(self, name: str, parent: int, end_site: bool) -> int:
@@ -350,6 +361,17 @@ class _Header:
         self.channels.append(())
         self.channel_index.append(self.num_channels)
         return len(self.names) - 1
+
+    def _whole(self, what: str, where: str) -> tuple[str, int]:
+        """A whole number: its token and value. int() refuses over 4300 digits and no count has
+        30, so a longer one becomes ±10**30, beyond every limit."""
+        token = self.cursor.peek()
+        if token is None or not _INTEGER.fullmatch(token):
+            self._expected(what, where)
+        self.cursor.take()
+        if len(token.lstrip("+-").lstrip("0")) <= 30:
+            return token, int(token)
+        return token, -(10**30) if token.startswith("-") else 10**30
 
     def _open(self, what: str) -> None:
         if self.cursor.peek() != "{":
@@ -369,111 +391,7 @@ class _Header:
         token = self.cursor.peek()
         if token is None:
             self._fail(f"missing {what}{where}")
-        self._fail(f"expected {what}{where}, got {_quote(token)}")
+        self._fail(f"expected {what}{where}, got {quote(token)}")
 
     def _fail(self, message: str, line: int | None = None) -> NoReturn:
         raise BVHError(message, self.source, line or self.cursor.line)
-
-
-# --- the motion numbers ------------------------------------------------------------------
-
-
-def _chunks(head: bytes, stream: BinaryIO) -> Iterator[bytes]:
-    """The motion text in pieces of about _CHUNK bytes, each cut at whitespace so that no
-    number is split, and after a LF where there is one so that no CRLF is split either."""
-    tail = head
-    while block := stream.read(_CHUNK):
-        text = tail + block if tail else block
-        cut = text.rfind(b"\n") + 1 or max(text.rfind(blank) for blank in b" \t\r\v\f")
-        if cut <= 0:  # no place to cut yet: one very long token
-            tail = text
-            continue
-        yield text[:cut]
-        tail = text[cut:]
-    if tail:
-        yield tail
-
-
-def _numbers(chunk: bytes) -> np.ndarray:
-    """The chunk's numbers in one NumPy call; ValueError at a token NumPy cannot read (before
-    NumPy 2.3 it stopped there with a DeprecationWarning instead of raising)."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", DeprecationWarning)
-        try:
-            return np.fromstring(chunk, sep=" ")
-        except DeprecationWarning as e:
-            raise ValueError(str(e)) from None
-
-
-def _read_motion(
-    chunks: Iterator[bytes], num_frames: int, num_channels: int, line: int, size: int, source: str
-) -> np.ndarray:
-    """Fill the (F * C,) array chunk by chunk; `line` is where the chunks start, `size` their
-    total bytes, which bounds the numbers they can hold (so a bogus Frames allocates nothing).
-
-    Every token is checked, even past the expected count, so the error reported is the first
-    bad value in the file whatever the chunk size; a wrong count is reported after that."""
-    needed = num_frames * num_channels
-    values = np.empty(min(needed, (size + 1) // 2))  # each number takes a byte and a separator
-    count = 0
-    last = None  # (chunk, its first line, its count) for the last chunk with numbers
-    extra_line = None  # line of the first number past the expected count
-    header_line = line - 1
-    for chunk in chunks:
-        if not chunk.isspace():  # NumPy reads a blank string as [-1.0]
-            try:
-                got = _numbers(chunk)
-            except ValueError:
-                got = _convert_slowly(chunk, line, source)
-            finite = np.isfinite(got)
-            if not finite.all():
-                token, at = _token_at(chunk, line, int(finite.argmin()))
-                raise BVHError(f"{_quote(token)} is not a finite number", source, at)
-            if count + got.size <= values.size:
-                values[count : count + got.size] = got
-            elif extra_line is None:
-                extra_line = _token_at(chunk, line, values.size - count)[1]
-            count += got.size
-            last = chunk, line, got.size
-        line += _line_ends(chunk)
-    if count > needed:
-        extra = count - needed
-        noun = "value" if extra == 1 else "values"
-        message = f"MOTION has {extra} {noun} more than {num_frames} frames x {num_channels}"
-        raise BVHError(f"{message} channels", source, extra_line)
-    if count < needed:
-        at = _token_at(last[0], last[1], last[2] - 1)[1] if last else header_line
-        frame, have = divmod(count, num_channels)
-        if have:
-            message = f"frame {frame + 1} of {num_frames} has {have} of {num_channels} values"
-        else:
-            message = f"MOTION has only {frame} of {num_frames} frames"
-        raise BVHError(message, source, at)
-    return values.reshape(num_frames, num_channels)
-
-
-def _tokens(chunk: bytes, line: int) -> Iterator[tuple[bytes, int]]:
-    """The chunk's whitespace-separated tokens with their lines (the slow path, for errors)."""
-    for match in _DATA_TOKEN.finditer(chunk):
-        token = match.group()
-        if token[0] in b"\r\n":
-            line += 1
-        else:
-            yield token, line
-
-
-def _token_at(chunk: bytes, line: int, index: int) -> tuple[bytes, int]:
-    return next(islice(_tokens(chunk, line), index, None))
-
-
-def _convert_slowly(chunk: bytes, line: int, source: str) -> np.ndarray:
-    """Convert a chunk NumPy refused, token by token, to name the token that is not a number."""
-    values = []
-    for token, at in _tokens(chunk, line):
-        if not _DATA_DECIMAL.fullmatch(token):
-            if _BINARY.search(token):
-                raise BVHError("not a BVH text file", source, at)
-            kind = "a finite number" if _DATA_NONFINITE.fullmatch(token) else "a number"
-            raise BVHError(f"{_quote(token)} is not {kind}", source, at)
-        values.append(float(token))
-    return np.array(values, dtype=np.float64)

@@ -70,7 +70,7 @@ class Camera:
         p.flags.writeable = False
         return p
 
-    def shifted(self, delta: np.ndarray) -> "Camera":
+    def shifted(self, delta: np.ndarray) -> Camera:
         """The same camera moved by ``delta`` (eye and target together)."""
         return replace(self, eye=self.eye + delta, target=self.target + delta)
 
@@ -98,7 +98,8 @@ class Rig:
         return self.track is None
 
 
-def orbit(up_axis: str, azimuth: float, elevation: float, front: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def orbit(up_axis: str, azimuth: float, elevation: float,
+          front: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Unit direction from the target to the eye and the screen-up vector for these angles.
 
     Screen-up is the derivative of the direction by elevation, so it stays defined (and
@@ -122,7 +123,8 @@ def box_corners(boxes: np.ndarray) -> np.ndarray:
 
 
 def frame_points(points: np.ndarray, d: np.ndarray, screen_up: np.ndarray, aspect: float,
-                 distance: float | None = None, fov_y: float = FOV_Y, margin: float = MARGIN) -> tuple[np.ndarray, float]:
+                 distance: float | None = None, fov_y: float = FOV_Y,
+                 margin: float = MARGIN) -> tuple[np.ndarray, float]:
     """Target and distance along ``d`` that keep every point (K, 3) inside the frame, as close as possible.
 
     A point at camera-space (x, y) and depth D - z is inside when |x - ox| <= tx (D - z), with

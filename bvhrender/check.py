@@ -1,129 +1,64 @@
 """``bvhrender check``: golden-image tests of renders, for CI.
 
-A clip's golden folder holds one ``frame_00050.png`` per checked frame (output frame numbers,
-after ``--start``/``--fps``) and ``options.json``::
+Each clip's key frames are rendered (output frame numbers, after ``start``/``fps``) and compared
+with its golden set (``golden.py``), or, with ``update``, stored as the new set. Precedence: the
+stored settings are the base and what is given explicitly replaces them (``update`` stores the
+result, which is how a set's settings change). Frames: those given, else the stored ones, else
+four evenly spaced.
 
-    {"frames": [0, 50, ...], "positions": "auto", "tolerance": null,
-     "options": {every RenderOptions field}}
+A frame passes when ``imagediff.compare``'s score, the fraction of pixels with no pixel of
+nearly the same colour within one pixel in the other image, is at most the tolerance. On a
+mismatch the clip's evidence folder gets ``frame_00050.rendered.png``, ``.diff.png`` and
+``.strip.png`` (golden | rendered | difference), so a reviewer sees what moved.
 
-so a later check renders exactly the same way without repeating the options. Precedence: the
-stored settings are the base, and what is given explicitly on the command line replaces them
-(``--update`` stores the result, which is how a golden set's settings are changed). Frames: an
-explicit ``--frames`` list, else the stored list, else four evenly spaced frames.
-
-Each frame is compared with ``imagediff.compare``: the score is the fraction of pixels with no
-pixel of nearly the same colour within one pixel in the other image; the frame passes when it
-is at most the tolerance (default ``imagediff.MAX_BAD``). On a mismatch the failures folder gets
-``frame_00050.rendered.png``, ``frame_00050.diff.png`` and ``frame_00050.strip.png``
-(golden | rendered | difference side by side), so a reviewer sees what moved.
-
-Many clips: the golden tree mirrors the clips' tree, ``GDIR/<relative path without .bvh>/``.
+A folder of clips: every clip's golden set and evidence folder mirror its path inside the
+golden and evidence folders (``dataset.target``), never outside them. A clip that cannot be
+checked (a bad file, a bad stored set, frames past its end) is that clip's error; the run goes on.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import json
+import contextlib
 import os
+import re
 import time
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, field, replace
+from pathlib import Path, PurePosixPath
 
-import imageio.v3 as iio
 import numpy as np
 
-from .errors import BVHRenderError, OutputError, RenderError
-from .options import RenderOptions
+from . import dataset, files, golden, imagediff
+from .clip import load
+from .dataset import DEFAULT_GLOB
+from .errors import BVHRenderError, RenderError
+from .gl import Renderer
+from .golden import Settings, frame_file
+from .scene import Scene
+from .timeline import evenly_spaced
 
-OPTIONS_FILE = "options.json"
-DEFAULT_COUNT = 4
+__all__ = ["DEFAULT_GLOB", "ClipResult", "FrameResult", "Settings", "format_line", "run", "write_junit"]
 
-
-def frame_file(index: int) -> str:
-    return f"frame_{index:05d}.png"
-
-
-def evenly_spaced(length: int, count: int = DEFAULT_COUNT) -> list[int]:
-    """``count`` frame numbers spread over ``length`` frames, first and last included."""
-    if length <= 0:
-        return []
-    return sorted({int(round(x)) for x in np.linspace(0, length - 1, min(count, length))})
+KEY_FRAMES = 4  # frames checked when neither given nor stored
+_EVIDENCE = re.compile(r"frame_\d+\.(rendered|diff|strip)\.png")
+_NOT_XML = re.compile("[^\t\n\r\x20-\ud7ff\ue000-\ufffd\U00010000-\U0010ffff]")  # XML 1.0 has no way to write these
 
 
-def parse_frames(text: str) -> list[int]:
-    """``"0,50,100"`` to sorted, distinct, non-negative frame numbers."""
-    try:
-        frames = sorted({int(part) for part in text.split(",") if part.strip()})
-    except ValueError:
-        raise RenderError(f"--frames {text!r}: expected frame numbers separated by commas, e.g. 0,50,100") from None
-    if not frames or frames[0] < 0:
-        raise RenderError(f"--frames {text!r}: expected non-negative frame numbers, e.g. 0,50,100")
-    return frames
-
-
-def output_length(clip, options: RenderOptions) -> int:
-    """How many frames a render of ``clip`` with ``options`` has (after --start/--end/--fps)."""
-    clip = clip.select(options.start, options.end)
-    return len(clip.resample(options.fps) if options.fps else clip)
-
-
-# -- the golden folder's settings ----------------------------------------------------------------
-@dataclass(frozen=True)
-class Settings:
-    """What a golden set was made and is judged with: render options, the position reading, the
-    frames, and the tolerance (the fraction of pixels that may differ)."""
-
-    options: RenderOptions
-    positions: str = "auto"
-    frames: tuple[int, ...] | None = None  # None: choose evenly spaced ones
-    tolerance: float | None = None  # None: imagediff's MAX_BAD
-
-    @classmethod
-    def read(cls, folder: Path) -> "Settings | None":
-        path = folder / OPTIONS_FILE
-        try:
-            doc = json.loads(path.read_text())
-            return cls(RenderOptions(**doc["options"]), doc["positions"], tuple(doc["frames"]), doc.get("tolerance"))
-        except FileNotFoundError:
-            return None
-        except (ValueError, KeyError, TypeError) as e:
-            raise OutputError(f"{path}: not a golden options file ({e}); rewrite it with --update") from None
-
-    def write(self, folder: Path) -> None:
-        doc = {"frames": list(self.frames or ()), "positions": self.positions, "tolerance": self.tolerance,
-               "options": dataclasses.asdict(self.options)}
-        (folder / OPTIONS_FILE).write_text(json.dumps(doc, indent=2) + "\n")
-
-    def merged(self, given: "Settings", explicit: set[str]) -> "Settings":
-        """These stored settings with what was given explicitly taken from ``given``: the
-        ``RenderOptions`` fields, ``positions`` and ``tolerance`` named in ``explicit``, and
-        ``frames`` when not None."""
-        fields = {f.name for f in dataclasses.fields(RenderOptions)} & explicit
-        return Settings(
-            self.options.replace(**{name: getattr(given.options, name) for name in fields}),
-            given.positions if "positions" in explicit else self.positions,
-            given.frames if given.frames is not None else self.frames,
-            given.tolerance if "tolerance" in explicit else self.tolerance,
-        )
-
-
-# -- results -------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class FrameResult:
     frame: int
     passed: bool
     score: float | None = None  # imagediff's fraction of differing pixels; None: not compared
     limit: float | None = None  # the tolerance it was held to
-    note: str = ""  # why it failed, or what --update did
+    note: str = ""  # why it failed, or what the update did
 
 
 @dataclass
 class ClipResult:
-    name: str  # the clip's path relative to the checked folder, without .bvh
+    name: str  # the clip's path relative to the checked folder, without its extension
     source: str
     frames: list[FrameResult] = field(default_factory=list)
-    error: str | None = None  # the clip could not be checked at all (bad BVH, frames out of range)
+    error: str | None = None  # the clip could not be checked at all
     seconds: float = 0.0
 
     @property
@@ -139,21 +74,136 @@ def format_line(clip: ClipResult, frame: FrameResult) -> str:
     return f"{verdict:4}  {clip.name} frame {frame.frame}{score}{note}"
 
 
-# -- checking ------------------------------------------------------------------------------------
-def write_png(path: Path, image: np.ndarray) -> None:
-    """One PNG, atomically (the encoder's single-image sink: a temporary name, then a rename)."""
-    from .encode import open_sink
+# -- what to check -------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class _Job:
+    name: str
+    source: Path
+    golden: Path | None = None  # None: no place for it (``error`` says why)
+    evidence: Path | None = None
+    error: str | None = None
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open_sink(path, image.shape[1], image.shape[0], 1.0) as sink:
-        sink.write(np.ascontiguousarray(image[..., :3]))
+
+def _job(relative: PurePosixPath, source: Path, golden_root: Path, failures: Path, single: bool) -> _Job:
+    """One clip's places: its golden set (``golden_root`` itself for a single clip) and its
+    evidence folder, both inside the folders given."""
+    name = source.stem if single else relative.with_suffix("").as_posix()
+    try:
+        gold = golden_root if single else dataset.target(relative, golden_root, "")
+        return _Job(name, source, gold, dataset.target(relative, failures, ""))
+    except BVHRenderError as e:
+        return _Job(name, source, error=str(e))
+
+
+def _jobs(source: Path, golden_root: Path, failures: Path, pattern: str) -> list[_Job]:
+    if source.is_file():
+        return [_job(PurePosixPath(source.name), source, golden_root, failures, single=True)]
+    if not source.is_dir():
+        raise BVHRenderError(f"{os.fspath(source)}: no such file or folder")
+    found = dataset.discover(source, pattern)
+    if not found:
+        raise BVHRenderError(f"no files match {pattern!r} under {os.fspath(source)}")
+    jobs = {rel: _job(rel, source / rel, golden_root, failures, single=False) for rel in found}
+    clashes = dataset.collisions({rel: job.golden for rel, job in jobs.items() if job.golden is not None})
+    for rel, other in clashes.items():
+        jobs[rel] = replace(jobs[rel], error=f"{rel} and {other} would share the golden set "
+                                             f"{os.fspath(jobs[rel].golden)!r}; rename one")
+    return list(jobs.values())
+
+
+# -- checking ------------------------------------------------------------------------------------
+def run(
+    clips_path: str | os.PathLike,
+    golden_root: str | os.PathLike,
+    given: Settings,
+    explicit: set[str],
+    *,
+    failures: str | os.PathLike,
+    update: bool = False,
+    pattern: str = DEFAULT_GLOB,
+    device: int | None = None,
+) -> list[ClipResult]:
+    """Check (or with ``update``, store) the golden frames of one clip, whose golden set is the
+    folder ``golden_root``, or of every clip under a folder (``pattern``), whose sets mirror it
+    inside ``golden_root``. ``explicit``: the names of the settings given on purpose, which
+    replace the stored ones. One GL context draws every clip."""
+    jobs = _jobs(Path(clips_path), Path(golden_root), Path(failures), pattern)
+    with Renderer(given.options.width, given.options.height, device=device) as renderer:
+        return [_check_clip(job, given, explicit, update, renderer) for job in jobs]
+
+
+def _check_clip(job: _Job, given: Settings, explicit: set[str], update: bool, renderer: Renderer) -> ClipResult:
+    result = ClipResult(job.name, os.fspath(job.source), error=job.error)
+    if job.error is not None:
+        return result
+    started = time.perf_counter()
+    try:
+        settings = _settings(job.golden, given, explicit, update)
+        scene = Scene(load(job.source, settings.read), settings.options)
+        frames = list(settings.frames or evenly_spaced(scene.length, KEY_FRAMES))
+        if frames[-1] >= scene.length:
+            raise RenderError(f"{os.fspath(job.source)}: frame {frames[-1]} is past the end of its "
+                              f"{scene.length}-frame render (choose other --frames)")
+        images = _images(scene, frames, renderer)
+        if update:
+            golden.write(job.golden, replace(settings, frames=tuple(frames)), images)
+            result.frames = [FrameResult(index, True, note="written") for index in frames]
+        else:
+            result.frames = _compare(job, frames, images, settings.tolerance)
+    except BVHRenderError as e:
+        result.error = str(e)
+    except OSError as e:  # a folder that cannot be read or made: this clip's, not the run's
+        result.error = f"{e.filename}: {e.strerror}" if e.filename else str(e)
+    result.seconds = time.perf_counter() - started
+    return result
+
+
+def _settings(folder: Path, given: Settings, explicit: set[str], update: bool) -> Settings:
+    """The stored settings with the explicit ones over them. A stored file that cannot be used
+    fails the clip, unless this is the update that replaces it (from ``given``)."""
+    try:
+        stored = golden.read(folder)
+    except golden.StoredError:
+        if not update:
+            raise
+        stored = None
+    return given if stored is None else stored.merged(given, explicit)
+
+
+def _images(scene: Scene, frames: list[int], renderer: Renderer):
+    for frame in scene.frames(frames):
+        renderer.draw(frame)
+        yield renderer.rgb()
+
+
+def _compare(job: _Job, frames: list[int], images, tolerance: float | None) -> list[FrameResult]:
+    limit = imagediff.MAX_BAD if tolerance is None else tolerance
+    with _Evidence(job.evidence) as evidence:
+        return [_compare_frame(index, job.golden / frame_file(index), image, limit, evidence)
+                for index, image in zip(frames, images)]
+
+
+def _compare_frame(index: int, path: Path, image: np.ndarray, limit: float, evidence: _Evidence) -> FrameResult:
+    """One frame against its golden image: a golden image that is missing, unreadable or of
+    another size fails this frame alone."""
+    try:
+        expected = golden.image(path)
+    except golden.StoredError as e:
+        return FrameResult(index, False, note=str(e))
+    if expected.shape != image.shape:
+        (gh, gw), (rh, rw) = expected.shape[:2], image.shape[:2]
+        return FrameResult(index, False, note=f"sizes differ: golden image {path} is {gw}x{gh}, the render {rw}x{rh}")
+    comparison = imagediff.compare(expected, image, max_bad=limit)
+    if comparison.passed:
+        return FrameResult(index, True, comparison.score, limit)
+    shown = evidence.add(index, expected, image, comparison.diff_image)
+    return FrameResult(index, False, comparison.score, limit, note=f"see {shown}")
 
 
 def strip(*images: np.ndarray, gap: int = 4) -> np.ndarray:
     """Images side by side on white, top-aligned, ``gap`` pixels apart."""
     height = max(im.shape[0] for im in images)
-    width = sum(im.shape[1] for im in images) + gap * (len(images) - 1)
-    out = np.full((height, width, 3), 255, np.uint8)
+    out = np.full((height, sum(im.shape[1] for im in images) + gap * (len(images) - 1), 3), 255, np.uint8)
     x = 0
     for im in images:
         out[: im.shape[0], x : x + im.shape[1]] = im[..., :3]
@@ -161,134 +211,65 @@ def strip(*images: np.ndarray, gap: int = 4) -> np.ndarray:
     return out
 
 
-def check_clip(
-    source: str | os.PathLike,
-    golden: str | os.PathLike,
-    given: Settings,
-    explicit: set[str],
-    *,
-    failures: str | os.PathLike,
-    update: bool = False,
-    name: str | None = None,
-    renderer=None,
-) -> ClipResult:
-    """Render the golden frames of one clip and compare (or, with ``update``, store) them;
-    ``renderer``: a ``gl.Renderer`` to reuse."""
-    from .clip import load
-    from .render import frames as render_frames
+class _Evidence:
+    """One clip's failure images, swapped in as one set for those an earlier run left (a stale
+    strip would show a failure that is gone). The folder is made only when there is something
+    to show, and only evidence names are ever replaced in it."""
 
-    golden, failures = Path(golden), Path(failures)
-    result = ClipResult(name or Path(source).stem, str(source))
-    started = time.perf_counter()
-    for old in failures.glob("frame_*.*.png"):  # an earlier run's evidence would mislead
-        old.unlink()
-    try:
-        stored = Settings.read(golden)
-        settings = stored.merged(given, explicit) if stored else given
-        clip = load(source, settings.positions)
-        length = output_length(clip, settings.options)
-        frames = list(settings.frames) if settings.frames is not None else evenly_spaced(length)
-        if not frames or frames[-1] >= length:
-            raise RenderError(f"{source}: cannot check frame(s) {frames or [0]} of a {length}-frame render")
-        images = render_frames(clip, settings.options, indices=frames, renderer=renderer)
-        for index, image in zip(frames, images):
-            path = golden / frame_file(index)
-            if update:
-                write_png(path, image)
-                result.frames.append(FrameResult(index, True, note="written"))
-            elif not path.is_file():
-                result.frames.append(FrameResult(index, False, note=f"no golden image {path}; run with --update"))
-            else:
-                result.frames.append(_check_frame(path, image, index, failures, settings.tolerance))
-        if update:
-            for stale in set(golden.glob("frame_*.png")) - {golden / frame_file(i) for i in frames}:
-                stale.unlink()
-            dataclasses.replace(settings, frames=tuple(frames)).write(golden)
-    except BVHRenderError as e:
-        result.error = str(e)
-    result.seconds = time.perf_counter() - started
-    return result
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self._stack = contextlib.ExitStack()
+        self._staged: Path | None = None
+        self._made: list[Path] = []
+
+    def __enter__(self) -> _Evidence:
+        return self
+
+    def add(self, index: int, expected: np.ndarray, rendered: np.ndarray, diff: np.ndarray) -> Path:
+        """Stage one frame's images; the path its strip will have."""
+        if self._staged is None:
+            self._made = files.make_folders(self.folder)
+            self._staged = self._stack.enter_context(self._replace())
+        stem = frame_file(index).removesuffix(".png")
+        for kind, image in (("rendered", rendered), ("diff", diff), ("strip", strip(expected, rendered, diff))):
+            files.write_png(self._staged / f"{stem}.{kind}.png", image)
+        return self.folder / f"{stem}.strip.png"
+
+    def _replace(self):
+        files.sweep(self.folder)
+        return files.replace_set(self.folder, _EVIDENCE.fullmatch)
+
+    def __exit__(self, *exc) -> None:
+        try:
+            if exc[0] is None and self._staged is None and self.folder.is_dir() \
+                    and any(_EVIDENCE.fullmatch(name) for name in os.listdir(self.folder)):
+                self._stack.enter_context(self._replace())  # an empty set: all pass now, the old evidence goes
+            self._stack.__exit__(*exc)
+        finally:
+            files.remove_empty(self._made)  # only folders this run made, and only if left empty
 
 
-def _check_frame(path: Path, image: np.ndarray, index: int, failures: Path,
-                 tolerance: float | None) -> FrameResult:
-    """One frame against the golden image at ``path``: a golden image that cannot be read, or
-    one of another size, fails this frame alone (the rest of the run goes on)."""
-    try:
-        expected = np.asarray(iio.imread(path))
-    except Exception as e:  # noqa: BLE001 - PIL/imageio raise OSError, ValueError, SyntaxError...
-        return FrameResult(index, False, note=f"golden image {path} unreadable: {e}")
-    if expected.ndim == 2:
-        expected = np.stack([expected] * 3, axis=-1)
-    if expected.ndim != 3:
-        return FrameResult(index, False, note=f"golden image {path} unreadable: shape {expected.shape}")
-    if expected.shape[:2] != image.shape[:2]:
-        (gh, gw), (rh, rw) = expected.shape[:2], image.shape[:2]
-        return FrameResult(index, False,
-                           note=f"sizes differ: golden image {path} is {gw}x{gh}, the render {rw}x{rh}")
-    return _compare(expected[..., :3], image, index, failures, tolerance)
-
-
-def _compare(expected: np.ndarray, image: np.ndarray, index: int, failures: Path,
-             tolerance: float | None) -> FrameResult:
-    """One frame against its golden image; on a mismatch, the images a reviewer needs."""
-    from . import imagediff
-
-    limit = imagediff.MAX_BAD if tolerance is None else tolerance
-    comparison = imagediff.compare(expected, image, max_bad=limit)
-    if comparison.passed:
-        return FrameResult(index, True, comparison.score, limit)
-    stem = failures / frame_file(index)[:-4]
-    write_png(stem.with_name(stem.name + ".rendered.png"), image)
-    write_png(stem.with_name(stem.name + ".diff.png"), comparison.diff_image)
-    strip_path = stem.with_name(stem.name + ".strip.png")
-    write_png(strip_path, strip(expected, image, comparison.diff_image))
-    return FrameResult(index, False, comparison.score, limit, note=f"see {strip_path}")
-
-
-def check_tree(
-    folder: str | os.PathLike,
-    golden: str | os.PathLike,
-    given: Settings,
-    explicit: set[str],
-    *,
-    failures: str | os.PathLike,
-    update: bool = False,
-    pattern: str = "**/*.bvh",
-) -> list[ClipResult]:
-    """``check_clip`` for every clip under ``folder``; golden and failure folders mirror it."""
-    from .batch import discover
-    from .gl import Renderer
-
-    clips = discover(folder, pattern)
-    if not clips:
-        raise BVHRenderError(f"no files match {pattern} under {folder}")
-    with Renderer(given.options.width, given.options.height, msaa=given.options.msaa) as renderer:  # one for all
-        return [
-            check_clip(Path(folder) / rel, Path(golden) / rel.with_suffix(""), given, explicit,
-                       failures=Path(failures) / rel.with_suffix(""), update=update,
-                       name=rel.with_suffix("").as_posix(), renderer=renderer)
-            for rel in clips
-        ]
-
-
+# -- reports -------------------------------------------------------------------------------------
 def write_junit(path: str | os.PathLike, results: list[ClipResult]) -> None:
-    """JUnit XML: one testcase per clip and frame (a ``failure``), or per clip that could not be
-    checked (an ``error``)."""
+    """JUnit XML, atomically: one testcase per clip and frame (a ``failure``), or per clip that
+    could not be checked (an ``error``). Characters XML cannot hold (control bytes quoted from
+    a broken file, undecodable file names) are written as U+FFFD, so the report always parses."""
     suite = ET.Element("testsuite", name="bvhrender check")
     cases = failures = errors = 0
+
+    def case(clip: ClipResult, name: str, seconds: float) -> ET.Element:
+        return ET.SubElement(suite, "testcase", classname=_xml(clip.name), name=name, time=f"{seconds:.3f}")
+
     for clip in results:
-        per_frame = clip.seconds / max(len(clip.frames), 1)
         if clip.error is not None:
-            case = ET.SubElement(suite, "testcase", classname=clip.name, name="render", time=f"{clip.seconds:.3f}")
-            ET.SubElement(case, "error", message=clip.error).text = clip.error
+            message = _xml(clip.error)
+            ET.SubElement(case(clip, "render", clip.seconds), "error", message=message).text = message
             cases, errors = cases + 1, errors + 1
         for frame in clip.frames:
-            case = ET.SubElement(suite, "testcase", classname=clip.name, name=f"frame {frame.frame}",
-                                 time=f"{per_frame:.3f}")
+            element = case(clip, f"frame {frame.frame}", clip.seconds / len(clip.frames))
             if not frame.passed:
-                message = format_line(clip, frame)
-                ET.SubElement(case, "failure", message=message).text = message
+                message = _xml(format_line(clip, frame))
+                ET.SubElement(element, "failure", message=message).text = message
                 failures += 1
             cases += 1
     suite.set("tests", str(cases))
@@ -297,4 +278,8 @@ def write_junit(path: str | os.PathLike, results: list[ClipResult]) -> None:
     suite.set("time", f"{sum(c.seconds for c in results):.3f}")
     root = ET.Element("testsuites")
     root.append(suite)
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    files.write_bytes(path, ET.tostring(root, encoding="utf-8", xml_declaration=True))
+
+
+def _xml(text: str) -> str:
+    return _NOT_XML.sub("\ufffd", text)

@@ -6,17 +6,17 @@ chunks of frames so a 100,000-frame capture never needs all its transforms in me
 
 from __future__ import annotations
 
-import math
+import os
 from functools import cached_property
 from os import PathLike
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from . import bvh
-from .errors import RenderError
+from . import bvh, timeline
+from .errors import OptionError
 from .kinematics import (
-    READINGS,
     euler_to_matrix,
     forward_kinematics,
     matrix_to_euler,
@@ -26,10 +26,12 @@ from .kinematics import (
     rotation_columns,
     slerp,
 )
+from .options import ReadOptions, Time
 from .skeleton import Skeleton
 
 CHUNK_FRAMES = 2048  # keeps FK scratch (N x 3 x 3 x chunk doubles) to a few tens of MB
 _SAMPLE_FRAMES = 256  # frames looked at to guess the up axis and the figure's size
+MAX_RESAMPLED_VALUES = 2**27  # channel values a resampled copy may hold (1 GiB); a render streams instead
 
 
 class Clip:
@@ -50,17 +52,17 @@ class Clip:
         source: str = "<string>",
         readings: dict[str, str] | None = None,
     ):
-        if positions not in READINGS:
-            raise ValueError(f"positions must be one of {', '.join(READINGS)}, got {positions!r}")
+        ReadOptions(positions=positions)  # validates it
         frames = np.ascontiguousarray(frames, dtype=np.float64)
         if frames.ndim != 2 or frames.shape[1] != skeleton.num_channels:
-            raise ValueError(f"frames must be (F, {skeleton.num_channels}), got {frames.shape}")
+            raise OptionError("frames", f"must be (F, {skeleton.num_channels}), got {frames.shape}")
         frames.flags.writeable = False
         self.skeleton = skeleton
         self.frames = frames
         self.frame_time = float(frame_time)
         self.source = str(source)
-        self.position_readings = dict(readings) if readings is not None else position_readings(skeleton, frames, positions)
+        self.position_readings = (dict(readings) if readings is not None
+                                  else position_readings(skeleton, frames, positions))
 
     # -- what the file says ------------------------------------------------------------------
     names = property(lambda self: self.skeleton.names)
@@ -104,10 +106,18 @@ class Clip:
         """World transforms (F, N, 4, 4) float64 of the chosen frames (default all)."""
         return self._world(frames, transforms=True)
 
+    def positions_from(self, values: np.ndarray) -> np.ndarray:
+        """World positions (F, N, 3) of channel values (F, C): this clip's frames or blends of
+        them (``blend``)."""
+        return self._world_of(np.asarray(values, np.float64), transforms=False)
+
     def _world(self, frames: slice | np.ndarray | None, transforms: bool) -> np.ndarray:
         values = self.frames if frames is None else self.frames[frames]
         if values.ndim == 1:
-            raise TypeError("select frames with a slice or an array of indices, not a single int")
+            raise OptionError("frames", "select frames with a slice or an array of indices, not a single int")
+        return self._world_of(values, transforms)
+
+    def _world_of(self, values: np.ndarray, transforms: bool) -> np.ndarray:
         n = len(self.names)
         out = np.empty((len(values), n, 4, 4) if transforms else (len(values), n, 3))
         for start in range(0, len(values), CHUNK_FRAMES):
@@ -177,80 +187,72 @@ class Clip:
         return float(extents[2] if self.up_axis() == "z" else extents[1])
 
     # -- new clips from this one -----------------------------------------------------------
-    def _derive(self, frames: np.ndarray, frame_time: float) -> "Clip":
+    def _derive(self, frames: np.ndarray, frame_time: float) -> Clip:
         return Clip(self.skeleton, frames, frame_time, source=self.source, readings=self.position_readings)
 
-    def __getitem__(self, key: slice) -> "Clip":
+    def __getitem__(self, key: slice) -> Clip:
         """Frames ``key`` (a slice; a step keeps every step-th frame at step times the frame time)."""
         if not isinstance(key, slice):
-            raise TypeError("index a Clip with a slice, e.g. clip[10:100]")
+            raise OptionError("key", "index a Clip with a slice, e.g. clip[10:100]")
         step = key.step or 1
         if step <= 0:
-            raise ValueError("a Clip slice needs a positive step")
+            raise OptionError("key", "a Clip slice needs a positive step")
         return self._derive(self.frames[key], self.frame_time * step)
 
-    def frame_number(self, spec: int | float | str, *, name: str = "time") -> int:
-        """The first frame at or after ``spec``: an int is a frame number, a float seconds, a string
-        either ("120" a frame; "2.5" or "2.5s" seconds)."""
-        if isinstance(spec, str):
-            text = spec.strip().lower()
-            try:
-                spec = float(text[:-1]) if text.endswith("s") else int(text)
-            except ValueError:
-                try:
-                    spec = float(text)
-                except ValueError:
-                    raise RenderError(f"--{name} {spec!r} is neither a frame number nor seconds (e.g. 120 or 2.5s)") from None
-        if isinstance(spec, bool) or not isinstance(spec, (int, float, np.integer, np.floating)):
-            raise RenderError(f"--{name} must be a frame number or seconds, got {spec!r}")
-        if isinstance(spec, (float, np.floating)):
-            if not math.isfinite(spec):
-                raise RenderError(f"--{name} must be finite, got {spec}")
-            return math.ceil(spec / self.frame_time - 1e-6)
-        return int(spec)
-
-    def select(self, start: int | float | str | None = None, end: int | float | str | None = None) -> "Clip":
-        """Frames from ``start`` up to, not including, ``end`` (see ``frame_number``)."""
+    def select(self, start: Time | int | float | str | None = None,
+               end: Time | int | float | str | None = None) -> Clip:
+        """Frames from ``start`` up to, not including, ``end``: each a frame number (``120``) or
+        seconds (``2.5``, ``"2.5s"``); see ``options.Time``."""
         if start is None and end is None:
             return self
-        first = 0 if start is None else self.frame_number(start, name="start")
-        last = self.num_frames if end is None else self.frame_number(end, name="end")
-        where = f"{self.source}: " if self.source != "<string>" else ""
-        length = f"{self.num_frames} frames, {self.duration:.3f} s"
-        if first < 0:
-            raise RenderError(f"{where}--start {start} is before the first frame")
-        if first >= self.num_frames:
-            raise RenderError(f"{where}--start {start} is past the end of the clip ({length})")
-        if last <= first:
-            raise RenderError(f"{where}--end {end} is not after --start {start if start is not None else 0}")
-        return self[first : min(last, self.num_frames)]
+        span = timeline.select(self.num_frames, self.frame_time,
+                               None if start is None else Time.parse(start, "start"),
+                               None if end is None else Time.parse(end, "end"))
+        return self[span.first : span.first + span.count]
 
-    def resample(self, fps: float) -> "Clip":
+    def resample(self, fps: float) -> Clip:
         """The clip sampled at ``fps`` over the same time span: positions interpolated linearly,
-        three-axis rotations by quaternion slerp (not Euler angles), other rotations linearly."""
-        if not fps > 0:
-            raise ValueError(f"fps must be positive, got {fps}")
-        frame_time = 1.0 / fps
-        count = self.num_frames
-        if count < 2 or abs(frame_time - self.frame_time) < 1e-12:
-            return self._derive(self.frames, frame_time)
-        span = (count - 1) * self.frame_time
-        times = np.arange(math.floor(span / frame_time + 1e-9) + 1) * frame_time
-        u = times / self.frame_time
-        i0 = np.clip(np.floor(u + 1e-9).astype(np.int64), 0, count - 2)
-        w = np.clip(u - i0, 0.0, 1.0)
-        before, after = self.frames[i0], self.frames[i0 + 1]
-        out = before + w[:, None] * (after - before)
+        three-axis rotations by quaternion slerp (not Euler angles), other rotations linearly.
+        A render resamples as it goes and needs no copy; this one is refused past
+        ``MAX_RESAMPLED_VALUES``."""
+        from .options import RenderOptions
+
+        fps = RenderOptions(fps=fps).fps  # validated as everywhere
+        if len(self) == 0:
+            return self._derive(self.frames, 1.0 / fps)
+        span = timeline.select(self.num_frames, self.frame_time, fps=fps)
+        if span.length * max(self.skeleton.num_channels, 1) > MAX_RESAMPLED_VALUES:
+            raise OptionError("fps", f"resampling to {fps:g} fps makes {span.length:,} frames, too many to hold; "
+                                     "render the clip at that rate instead (it streams)")
+        if not span.resampled:
+            return self._derive(self.frames, 1.0 / fps)
+        out = np.empty((span.length, self.skeleton.num_channels))
+        for s in range(0, span.length, CHUNK_FRAMES):
+            out[s : s + CHUNK_FRAMES] = self.blend(*span.sources(np.arange(s, min(s + CHUNK_FRAMES, span.length))))
+        return self._derive(out, 1.0 / fps)
+
+    def blend(self, before: np.ndarray, weight: np.ndarray) -> np.ndarray:
+        """Channel values (K, C) a fraction ``weight`` (K,) of the way from frames ``before``
+        (K,) to the frames after them: positions linearly, three-axis rotations by quaternion
+        slerp (converted back to each joint's Euler order), other rotations linearly."""
+        after = np.minimum(before + 1, self.num_frames - 1)
+        a, b = self.frames[before], self.frames[after]
+        out = a + weight[:, None] * (b - a)
+        for order, cols in self._euler_joints:
+            q0, q1 = (matrix_to_quaternion(euler_to_matrix(order, v[:, cols])) for v in (a, b))
+            out[:, cols] = matrix_to_euler(order, quaternion_to_matrix(slerp(q0, q1, weight)))
+        return out
+
+    @cached_property
+    def _euler_joints(self) -> list[tuple[str, list[int]]]:
+        """(rotation order, motion columns) of every joint with three distinct rotation axes."""
+        joints = []
         for j in range(len(self.names)):
             axes_cols = rotation_columns(self.skeleton, j)
             order = "".join("XYZ"[a] for a, _ in axes_cols)
-            if len(set(order)) != 3 or len(order) != 3:
-                continue  # one axis: linear is exact; two or repeated axes have no 3-angle inverse
-            cols = [c for _, c in axes_cols]
-            q = matrix_to_quaternion(euler_to_matrix(order, self.frames[:, cols]))
-            blended = slerp(q[i0], q[i0 + 1], w)
-            out[:, cols] = matrix_to_euler(order, quaternion_to_matrix(blended))
-        return self._derive(out, frame_time)
+            if len(order) == 3 and len(set(order)) == 3:  # fewer or repeated axes: linear is all there is
+                joints.append((order, [c for _, c in axes_cols]))
+        return joints
 
 
 def _head_and_feet(skeleton: Skeleton) -> tuple[int | None, list[int]]:
@@ -267,13 +269,22 @@ def _head_and_feet(skeleton: Skeleton) -> tuple[int | None, list[int]]:
     return head, feet
 
 
-def loads(data: str | bytes, positions: str = "auto", *, source: str = "<string>") -> Clip:
-    """Parse BVH text into a Clip; ``positions``: "auto", "add" or "replace" (see kinematics)."""
-    skeleton, frames, frame_time = bvh.parse(data, source)
-    return Clip(skeleton, frames, frame_time, positions=positions, source=source)
+def loads(data: str | bytes, read: ReadOptions | None = None, *, source: str = "<string>", **fields: Any) -> Clip:
+    """Parse BVH text into a Clip. ``read`` (or its fields as keywords, ``positions="add"``):
+    how to read it; see ``ReadOptions``."""
+    if not isinstance(data, (str, bytes, bytearray)):
+        raise OptionError("data", f"loads() takes BVH text (str or bytes), got {type(data).__name__}")
+    read = (read or ReadOptions()).replace(**fields)
+    skeleton, frames, frame_time = bvh.parse(bytes(data) if isinstance(data, bytearray) else data, source)
+    return Clip(skeleton, frames, frame_time, positions=read.positions, source=source)
 
 
-def load(path: str | PathLike, positions: str = "auto") -> Clip:
-    """Read a .bvh file into a Clip; errors are ``BVHError`` naming the file and line."""
+def load(path: str | PathLike, read: ReadOptions | None = None, **fields: Any) -> Clip:
+    """Read a .bvh file into a Clip; errors are ``BVHError`` naming the file and line. ``read``
+    (or its fields as keywords): see ``ReadOptions``."""
+    if not isinstance(path, (str, PathLike)):
+        hint = "; to parse BVH text use loads()" if isinstance(path, (bytes, bytearray)) else ""
+        raise OptionError("path", f"load() takes a file path (str or os.PathLike), got {type(path).__name__}{hint}")
+    read = (read or ReadOptions()).replace(**fields)
     skeleton, frames, frame_time = bvh.parse_file(path)
-    return Clip(skeleton, frames, frame_time, positions=positions, source=str(path))
+    return Clip(skeleton, frames, frame_time, positions=read.positions, source=os.fspath(path))

@@ -1,4 +1,9 @@
-"""Exceptions users see: each one's message is a single line, ready for stderr."""
+"""Exceptions users see: each one's message is a single line, ready for stderr.
+
+Every error the library raises on purpose is a ``BVHRenderError``; the command line prints its
+message as one line and exits 1 (``OptionError`` from a command-line flag exits 2, as click's
+own usage errors do).
+"""
 
 from __future__ import annotations
 
@@ -6,7 +11,7 @@ from os import PathLike
 
 
 class BVHRenderError(Exception):
-    """Base of every error the command line reports as one line with exit status 1."""
+    """Base of every error the library raises for bad input, bad options or a failed render."""
 
 
 class BVHError(BVHRenderError, ValueError):
@@ -22,9 +27,19 @@ class BVHError(BVHRenderError, ValueError):
         super().__init__(f"{where}: {message}")
 
 
+class OptionError(BVHRenderError, ValueError):
+    """An option that makes no sense: ``field`` names it as the library knows it (``width``,
+    ``start``), so the command line can name its flag instead (``--size``, ``--start``)."""
+
+    def __init__(self, field: str, reason: str):
+        self.field = field
+        self.reason = reason
+        super().__init__(f"{field}: {reason}")
+
+
 class OutputError(BVHRenderError):
     """The output cannot be written: unknown extension, unwritable folder, encoder failure."""
 
 
 class RenderError(BVHRenderError):
-    """The renderer cannot run: no EGL, no usable OpenGL, a render option that makes no sense."""
+    """The renderer cannot run (no EGL, no usable OpenGL), or a clip cannot be rendered."""

@@ -173,18 +173,19 @@ def matrix_to_euler(order: str, matrix: np.ndarray) -> np.ndarray:
 def matrix_to_quaternion(matrix: np.ndarray) -> np.ndarray:
     """Unit quaternions (..., 4) as (w, x, y, z) from rotation matrices (..., 3, 3)."""
     m = np.asarray(matrix, dtype=np.float64)
-    trace = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
+    (a, b, c), (d, e, f), (g, h, i) = (np.moveaxis(m[..., r, :], -1, 0) for r in range(3))
+    trace = a + e + i
     # Each of the four candidates is accurate where its own component is large; take the largest.
     candidates = np.stack(
         [
-            np.stack([1 + trace, m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1),
-            np.stack([m[..., 2, 1] - m[..., 1, 2], 1 + m[..., 0, 0] - m[..., 1, 1] - m[..., 2, 2], m[..., 0, 1] + m[..., 1, 0], m[..., 0, 2] + m[..., 2, 0]], -1),
-            np.stack([m[..., 0, 2] - m[..., 2, 0], m[..., 0, 1] + m[..., 1, 0], 1 - m[..., 0, 0] + m[..., 1, 1] - m[..., 2, 2], m[..., 1, 2] + m[..., 2, 1]], -1),
-            np.stack([m[..., 1, 0] - m[..., 0, 1], m[..., 0, 2] + m[..., 2, 0], m[..., 1, 2] + m[..., 2, 1], 1 - m[..., 0, 0] - m[..., 1, 1] + m[..., 2, 2]], -1),
+            np.stack([1 + trace, h - f, c - g, d - b], -1),
+            np.stack([h - f, 1 + a - e - i, b + d, c + g], -1),
+            np.stack([c - g, b + d, 1 - a + e - i, f + h], -1),
+            np.stack([d - b, c + g, f + h, 1 - a - e + i], -1),
         ],
         axis=-2,
     )
-    diag = np.stack([trace, m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], axis=-1)
+    diag = np.stack([trace, a, e, i], axis=-1)
     best = np.argmax(diag, axis=-1)
     q = np.take_along_axis(candidates, best[..., None, None], axis=-2)[..., 0, :]
     return q / np.linalg.norm(q, axis=-1, keepdims=True)

@@ -1,22 +1,39 @@
-"""Render options: one frozen record shared by the API, the CLI, batch and check."""
+"""Options, parsed and validated once: ``RenderOptions`` (how to draw and encode), ``ReadOptions``
+(how to read a file) and ``Time`` (a place on a clip's clock).
+
+The API, the command line, ``batch``, ``check`` and ``sheet`` all build these; nothing below
+them parses an option again. A bad value is an ``OptionError`` naming the field, so the command
+line can name its flag.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
+import numbers
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
-from .errors import RenderError
+import numpy as np
+
+from .errors import OptionError
 
 STYLES = ("bones", "points", "sticks", "points+sticks")
 CAMERAS = ("fit", "follow", "fixed")
 VIEWS = ("front", "side", "top")
 UPS = ("auto", "y", "z")
 LAYOUTS = ("side", "overlay")
+READINGS = ("auto", "add", "replace")
+MSAA = (0, 2, 4, 8)
+MIN_SIZE, MAX_SIZE = 16, 8192
 MIN_FPS, MAX_FPS = 0.01, 1000.0  # beyond these ffmpeg cannot express the rate or nothing plays it
 PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower",
            "veryslow", "placebo")  # x264's
+_MAX_SECONDS = 1e9  # a time past this is a typo, not a capture (and would overflow frame counts)
+_MAX_FRAME = 2**31 - 1
 
 _NAMED_COLORS = {
     "black": "#000000", "white": "#ffffff", "gray": "#808080", "grey": "#808080",
@@ -25,12 +42,12 @@ _NAMED_COLORS = {
 }
 
 
-def parse_color(text: str) -> tuple[float, float, float]:
+def parse_color(text: str, field: str = "color") -> tuple[float, float, float]:
     """``#rgb``, ``#rrggbb`` or a basic colour name to sRGB floats in [0, 1]."""
-    value = _NAMED_COLORS.get(text.strip().lower(), text.strip())
-    m = re.fullmatch(r"#?([0-9a-fA-F]{3}|[0-9a-fA-F]{6})", value)
+    value = _NAMED_COLORS.get(text.strip().lower(), text.strip()) if isinstance(text, str) else None
+    m = re.fullmatch(r"#?([0-9a-fA-F]{3}|[0-9a-fA-F]{6})", value or "")
     if not m:
-        raise RenderError(f"not a colour: {text!r} (use #rrggbb, #rgb or a name such as 'white')")
+        raise OptionError(field, f"not a colour: {text!r} (use #rrggbb, #rgb or a name such as 'white')")
     hexs = m.group(1)
     if len(hexs) == 3:
         hexs = "".join(c * 2 for c in hexs)
@@ -39,26 +56,138 @@ def parse_color(text: str) -> tuple[float, float, float]:
 
 def parse_size(text: str) -> tuple[int, int]:
     """``1280x720`` to (width, height); ``RenderOptions`` checks the range."""
-    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text)
+    m = re.fullmatch(r"\s*(\d{1,9})\s*[xX]\s*(\d{1,9})\s*", text)
     if not m:
-        raise RenderError(f"not a size: {text!r} (use WIDTHxHEIGHT, e.g. 1280x720)")
+        raise OptionError("size", f"not a size: {text!r} (use WIDTHxHEIGHT, e.g. 1280x720)")
     return int(m.group(1)), int(m.group(2))
 
 
 @dataclass(frozen=True)
-class RenderOptions:
+class Time:
+    """A place (or a length) on a clip's clock, the way users write it: whole frames (``120``)
+    or seconds (``2.5s``; a bare decimal such as ``2.5`` is seconds too). Never negative."""
+
+    amount: float  # frames (a whole number) or seconds
+    in_seconds: bool
+
+    @classmethod
+    def parse(cls, value: Time | int | float | str, field: str = "time") -> Time:
+        """A ``Time`` from an int (frames), a float (seconds) or text (``"120"``, ``"2.5s"``, ``"2.5"``)."""
+        if isinstance(value, Time):
+            return value
+        if isinstance(value, str):
+            text = value.strip().lower()
+            try:
+                if text.endswith("s"):
+                    amount, seconds = float(text[:-1]), True
+                elif re.fullmatch(r"[+-]?\d+", text):
+                    amount, seconds = int(text), False
+                else:
+                    amount, seconds = float(text), True
+            except ValueError:
+                raise OptionError(field, f"{value!r} is neither a frame number nor seconds "
+                                         "(e.g. 120 or 2.5s)") from None
+        elif isinstance(value, numbers.Integral) and not isinstance(value, bool):
+            amount, seconds = int(value), False
+        elif isinstance(value, numbers.Real) and not isinstance(value, bool):
+            amount, seconds = float(value), True
+        else:
+            raise OptionError(field, f"must be a frame number or seconds (e.g. 120 or '2.5s'), got {value!r}")
+        if not math.isfinite(amount):
+            raise OptionError(field, f"must be a finite time, got {value!r}")
+        if amount < 0:
+            raise OptionError(field, f"must not be negative, got {value!r}")
+        if amount > (_MAX_SECONDS if seconds else _MAX_FRAME):
+            raise OptionError(field, f"{value!r} is longer than any capture")
+        return cls(amount, seconds)
+
+    def frames(self, frame_time: float) -> float:
+        """This time in frames of ``frame_time`` seconds (fractional where it falls between)."""
+        return self.amount / frame_time if self.in_seconds else self.amount
+
+    def first_frame(self, frame_time: float) -> int:
+        """The first frame at or after this time (a rounding hair early counts as on time)."""
+        return math.ceil(self.frames(frame_time) - 1e-6) if self.in_seconds else int(self.amount)
+
+    def __str__(self) -> str:
+        return f"{self.amount:g}s" if self.in_seconds else str(int(self.amount))
+
+
+def _choice(field: str, value: Any, allowed: tuple) -> Any:
+    if value not in allowed or isinstance(value, bool) != isinstance(allowed[0], bool):
+        raise OptionError(field, f"unknown value {value!r}; choose from {', '.join(map(str, allowed))}")
+    return value
+
+
+def _integer(field: str, value: Any, low: int, high: int) -> int:
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool):
+        raise OptionError(field, f"must be a whole number, got {value!r}")
+    if not low <= value <= high:
+        raise OptionError(field, f"must be from {low} to {high}, got {value}")
+    return int(value)
+
+
+def _real(field: str, value: Any, *, positive: bool = False) -> float:
+    if not isinstance(value, numbers.Real) or isinstance(value, bool):
+        raise OptionError(field, f"must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value) or (positive and value <= 0):
+        raise OptionError(field, f"must be a {'positive' if positive else 'finite'} number, got {value}")
+    return value
+
+
+def _flag(field: str, value: Any) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise OptionError(field, f"must be True or False, got {value!r}")
+    return bool(value)
+
+
+class _Options:
+    """What both option records share: checked keyword replacement and plain-dict round trips."""
+
+    def replace(self, **changes: Any):
+        """A copy with some fields changed (and validated again)."""
+        check_names(type(self), changes)
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: times as text (``"120"``, ``"2.5s"``)."""
+        return {f.name: str(v) if isinstance(v := getattr(self, f.name), Time) else v
+                for f in dataclasses.fields(self)}  # type: ignore[arg-type]
+
+    @classmethod
+    def from_dict(cls, doc: Mapping[str, Any]):
+        """The inverse of ``to_dict``; unknown names and bad values are ``OptionError``."""
+        if not isinstance(doc, Mapping):
+            raise OptionError("options", f"expected a mapping of option names to values, got {doc!r}")
+        check_names(cls, doc)
+        return cls(**doc)
+
+
+def check_names(cls: type, names) -> None:
+    """``OptionError`` for a name that is not a field of ``cls``, with the nearest one offered."""
+    fields = [f.name for f in dataclasses.fields(cls)]
+    for name in names:
+        if name not in fields:
+            near = difflib.get_close_matches(str(name), fields, n=1)
+            hint = f" (did you mean {near[0]!r}?)" if near else ""
+            raise OptionError(str(name), f"unknown {cls.__name__} field{hint}")
+
+
+@dataclass(frozen=True)
+class RenderOptions(_Options):
     """Everything that decides what a render looks like and how it is encoded.
 
-    ``start``/``end`` select a half-open range: an int is a frame number, a float is seconds,
-    a string is parsed the same way (``"120"`` a frame, ``"2.5"`` or ``"2.5s"`` seconds).
+    ``start``/``end`` select a half-open range of the capture (``Time``, or what ``Time.parse``
+    takes: ``120`` is a frame, ``2.5`` or ``"2.5s"`` seconds).
     """
 
     style: str = "bones"
     width: int = 1280
     height: int = 720
     fps: float | None = None  # None: the clip's own rate
-    start: int | float | str | None = None
-    end: int | float | str | None = None
+    start: Time | None = None
+    end: Time | None = None
     camera: str = "fit"
     azimuth: float | None = None  # degrees about the up axis; None: the view's default
     elevation: float | None = None  # degrees above the horizon
@@ -74,32 +203,59 @@ class RenderOptions:
     layout: str = "side"  # several clips: side by side or overlaid in one scene
 
     def __post_init__(self) -> None:
-        for field, allowed in (("style", STYLES), ("camera", CAMERAS), ("up", UPS), ("layout", LAYOUTS)):
-            if getattr(self, field) not in allowed:
-                raise RenderError(f"unknown {field} {getattr(self, field)!r}; choose from {', '.join(allowed)}")
-        if self.view is not None and self.view not in VIEWS:
-            raise RenderError(f"unknown view {self.view!r}; choose from {', '.join(VIEWS)}")
-        if not (16 <= self.width <= 8192 and 16 <= self.height <= 8192):
-            raise RenderError(f"size {self.width}x{self.height} out of range (16 to 8192 pixels a side)")
-        if self.fps is not None and not MIN_FPS <= self.fps <= MAX_FPS:
-            raise RenderError(f"--fps must be between {MIN_FPS} and {MAX_FPS:g}, got {self.fps}")
-        for field in ("azimuth", "elevation"):
-            if getattr(self, field) is not None and not math.isfinite(getattr(self, field)):
-                raise RenderError(f"--{field} must be a finite number of degrees, got {getattr(self, field)}")
-        if self.distance is not None and not (math.isfinite(self.distance) and self.distance > 0):
-            raise RenderError(f"--distance must be a positive number of file units, got {self.distance}")
-        if self.msaa not in (0, 2, 4, 8):
-            raise RenderError(f"--msaa must be 0, 2, 4 or 8, got {self.msaa}")
-        if not 0 <= self.crf <= 51:
-            raise RenderError(f"--crf must be between 0 and 51, got {self.crf}")
-        if self.preset not in PRESETS:
-            raise RenderError(f"unknown x264 preset {self.preset!r}; choose from {', '.join(PRESETS)}")
-        parse_color(self.background)
-        parse_color(self.color)
+        set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 - frozen
+        for name, allowed in (("style", STYLES), ("camera", CAMERAS), ("up", UPS), ("layout", LAYOUTS),
+                              ("preset", PRESETS)):
+            _choice(name, getattr(self, name), allowed)
+        if self.view is not None:
+            _choice("view", self.view, VIEWS)
+        set_("width", _integer("width", self.width, MIN_SIZE, MAX_SIZE))
+        set_("height", _integer("height", self.height, MIN_SIZE, MAX_SIZE))
+        set_("msaa", _integer("msaa", self.msaa, 0, 8))
+        _choice("msaa", self.msaa, MSAA)
+        set_("crf", _integer("crf", self.crf, 0, 51))
+        if self.fps is not None:
+            fps = _real("fps", self.fps, positive=True)
+            if not MIN_FPS <= fps <= MAX_FPS:
+                raise OptionError("fps", f"must be between {MIN_FPS} and {MAX_FPS:g}, got {fps:g}")
+            set_("fps", fps)
+        for name in ("azimuth", "elevation"):
+            if getattr(self, name) is not None:
+                set_(name, _real(name, getattr(self, name)))
+        if self.distance is not None:
+            set_("distance", _real("distance", self.distance, positive=True))
+        for name in ("start", "end"):
+            if getattr(self, name) is not None:
+                set_(name, Time.parse(getattr(self, name), name))
+        parse_color(self.background, "background")
+        parse_color(self.color, "color")
+        set_("label", _flag("label", self.label))
 
-    def replace(self, **changes: object) -> "RenderOptions":
-        """A copy with some fields changed (validated again)."""
-        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
-        if unknown:
-            raise TypeError(f"unknown render option(s): {', '.join(sorted(unknown))}")
-        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
+
+@dataclass(frozen=True)
+class ReadOptions(_Options):
+    """How a file is read into a clip. ``positions``: how BVH position channels of joints with a
+    non-zero OFFSET are read (``auto``, ``add`` or ``replace``; see ``kinematics``)."""
+
+    positions: str = "auto"
+
+    def __post_init__(self) -> None:
+        _choice("positions", self.positions, READINGS)
+
+
+def build(options: RenderOptions | None = None, read: ReadOptions | None = None,
+          overrides: Mapping[str, Any] | None = None) -> tuple[RenderOptions, ReadOptions]:
+    """The two option records from an optional base of each and keyword overrides of either's
+    fields (the API's ``render(clip, out, style="sticks", positions="add")``)."""
+    options = RenderOptions() if options is None else options
+    read = ReadOptions() if read is None else read
+    if not isinstance(options, RenderOptions):
+        raise OptionError("options", f"must be a RenderOptions, got {type(options).__name__}")
+    if not isinstance(read, ReadOptions):
+        raise OptionError("read", f"must be a ReadOptions, got {type(read).__name__}")
+    if not overrides:
+        return options, read
+    read_names = {f.name for f in dataclasses.fields(ReadOptions)}
+    read_changes = {k: v for k, v in overrides.items() if k in read_names}
+    draw_changes = {k: v for k, v in overrides.items() if k not in read_names}
+    return options.replace(**draw_changes), read.replace(**read_changes)

@@ -1,66 +1,64 @@
-"""A one-line progress bar on stderr, shown only on a terminal and only for longer renders."""
+"""The tool's one progress bar: a status line on stderr, drawn only on a terminal and only for
+work that lasts, with messages printed above it. The command line makes one; the library only
+reports progress through callbacks."""
 
 from __future__ import annotations
 
 import sys
 import time
-from typing import Callable, TextIO
+from typing import TextIO
 
-_WAIT = 0.7  # seconds before the bar appears: short renders stay silent
+_WAIT = 0.7  # seconds before the bar appears: short work stays silent
 _EVERY = 0.1  # seconds between redraws
+_WIDTH = 30
 
 
-class Progress:
-    """``update(done)`` as frames finish; ``close()`` clears the line."""
+class Bar:
+    """``total`` things to do (frames of one render, or the files of a batch); ``advance``
+    as they are done, with the frames drawn so far for the rate."""
 
-    def __init__(self, total: int, label: str = "", stream: TextIO | None = None):
-        self.total = max(1, total)
-        self.label = label
+    def __init__(self, total: int, unit: str = "frames", label: str = "", *, enabled: bool = True,
+                 stream: TextIO | None = None):
         self.stream = stream or sys.stderr
+        self.enabled = enabled and self.stream.isatty()
+        self.total, self.unit, self.label = max(total, 0), unit, label
+        self.done = self.frames = 0
         self._start = time.perf_counter()
-        self._last = 0.0
+        self._drawn = 0.0
         self._shown = False
 
-    def update(self, done: int) -> None:
+    def advance(self, done: int = 0, frames: int = 0) -> None:
+        """``done`` more things finished, ``frames`` more frames drawn."""
+        self.done += done
+        self.frames += frames
         now = time.perf_counter()
-        if now - self._start < _WAIT or (now - self._last < _EVERY and done < self.total):
+        if now - self._start >= _WAIT and (now - self._drawn >= _EVERY or self.done >= self.total):
+            self._draw(now)
+
+    def say(self, text: str) -> None:
+        """A message on its own line above the bar (always shown, terminal or not)."""
+        self._clear()
+        print(text, file=self.stream, flush=True)
+        if self._shown:
+            self._draw(time.perf_counter())
+
+    def close(self) -> None:
+        self._clear()
+        self._shown = False
+
+    def _draw(self, now: float) -> None:
+        if not self.enabled:
             return
-        self._last = now
-        self._shown = True
-        frac = min(1.0, done / self.total)
-        width = 30
-        bar = "#" * int(frac * width) + "-" * (width - int(frac * width))
-        rate = done / max(now - self._start, 1e-9)
-        left = (self.total - done) / rate if rate > 0 else 0.0
-        self.stream.write(f"\r{self.label} [{bar}] {done}/{self.total} {rate:5.0f} fps {left:4.0f} s left ")
+        self._drawn, self._shown = now, True
+        filled = _WIDTH * min(self.done, self.total) // max(self.total, 1)
+        rate = self.frames / max(now - self._start, 1e-9)
+        line = f"[{'#' * filled}{'-' * (_WIDTH - filled)}] {self.done}/{self.total} {self.unit}, {rate:.0f} frames/s"
+        if self.unit == "frames" and rate > 0:
+            line += f", {(self.total - self.done) / rate:.0f} s left"
+        self.stream.write(f"\r{self.label + ' ' if self.label else ''}{line}\x1b[K")
         self.stream.flush()
 
-    def close(self) -> None:
-        if self._shown:
-            self.stream.write("\r\033[K")
+    def _clear(self) -> None:
+        if self.enabled and self._shown:
+            self.stream.write("\r\x1b[K")
             self.stream.flush()
-
-
-class _Callback:
-    def __init__(self, fn: Callable[[int, int], None], total: int):
-        self.fn, self.total = fn, total
-
-    def update(self, done: int) -> None:
-        self.fn(done, self.total)
-
-    def close(self) -> None:
-        pass
-
-
-def make(progress: bool | Callable[[int, int], None] | None, total: int, label: str = "") -> Progress | _Callback | None:
-    """What the ``progress`` argument of ``render`` asks for: something with ``update(done)``
-    and ``close()``, or None.
-
-    None: a bar when stderr is a terminal; False: nothing; True: a bar regardless; a callable
-    is called as ``progress(done, total)`` after each frame.
-    """
-    if callable(progress):
-        return _Callback(progress, total)
-    if progress is False or (progress is None and not sys.stderr.isatty()):
-        return None
-    return Progress(total, label)

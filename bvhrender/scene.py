@@ -1,235 +1,250 @@
-"""What is drawn, as NumPy arrays: capsule instances per frame, their colours, the ground.
+"""The middle of the pipeline, public: a ``Scene`` is one render's clips, clock, cameras, figures
+and layout, made once; it yields ``frame.Frame`` descriptions (pure data) for any output frames.
 
-Every drawn thing is a capsule from point ``a`` to point ``b`` with a radius (a sphere is a
-capsule with ``a == b``), so one instanced draw covers a whole figure and back-to-front order
-holds between joints and bones alike. One instance row is 12 float32s::
+``render``, ``frames``, ``check``, ``sheet`` and ``batch`` are all built on it, and so can anything
+else: ``prepare(clips, options)`` makes one, ``scene.length`` says how many frames it has and
+``scene.frames(indices)`` describes them, for a ``gl.Renderer`` to draw.
 
-    a.xyz, radius,  b.xyz, depth bias,  r, g, b, 1
-
-Radii scale with the figure (``figure_size``), so file units never matter, and shrink where
-points crowd (fingers, face rigs) so neighbouring balls and bones never swell into one blob.
+Memory stays bounded whatever the length: one survey pass keeps a box and a root position per
+output frame (for framing), and drawing holds one chunk of world positions at a time. Several
+clips share one clock (the first clip's rate unless ``fps`` is given): each is resampled to it
+as it is drawn, and the shorter ones hold their last pose. Positions are turned into one up axis
+and moved near the origin (by a whole number of grid cells) before anything is drawn in float32.
 """
 
 from __future__ import annotations
 
-import re
+import math
+import os
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-ROW = 12  # float32s per instance
-LEFT, CENTRE, RIGHT = 1, 0, -1
+from . import camera, figure, timeline
+from .clip import Clip, load
+from .errors import OptionError, RenderError
+from .frame import Frame, Stage, Tile
+from .labels import Labels
+from .options import MAX_FPS, MIN_FPS, ReadOptions, RenderOptions, build, parse_color
 
-# Depth priority where shapes coincide (a ball around a bone end, two bones meeting): the
-# higher wins, in units of the shape's own radius. Joints, then centre bones, then side bones.
-BIAS = {"joint": 0.30, "centre": 0.15, "side": 0.0}
+CHUNK = 512  # output frames of world positions held at once
+_MAX_BOXES = 4096  # per-frame boxes merged down to this many for framing
+_PALETTE = ("#5aa9e6", "#f08a4b", "#7bc96f", "#c792ea", "#f2c14e", "#ef6f8e")  # overlay clips 2+
+_DISTANCE = (1e-3, 1e3)  # a fixed camera's distance, in figure sizes: nearer is inside it, farther a dot
 
-# Radii as fractions of the figure size, per style: (joint ball, bone).
-RADII = {
-    "bones": (0.017, 0.011),
-    "points": (0.020, 0.0),
-    "sticks": (0.0, 0.0045),
-    "points+sticks": (0.016, 0.0045),
-}
+ClipLike = Clip | str | os.PathLike
 
-_TOKEN_SPLIT = re.compile(r"[\s_.\-:|]+")
-_CAMEL_SIDE = re.compile(r"^([lrLR])(?=[A-Z])")  # lShldr, rThigh, LHipJoint, RKnee (not Root)
-
-
-def side_of(name: str) -> int:
-    """LEFT, RIGHT or CENTRE from a joint name, the way exporters spell it.
-
-    ``LeftArm``, ``mixamorig:RightHand``, ``L_Hip``, ``hip_R``, ``thigh.L``, ``Bip01 L Thigh``,
-    ``lShldr``, ``RHipJoint`` — case-insensitive for whole words, case-sensitive for the one-letter camel
-    prefix so that ``Root`` or ``LowerBack`` stay centre.
-    """
-    base = name.rsplit(":", 1)[-1]  # drop a namespace such as "mixamorig:"
-    low = base.lower()
-    if "left" in low:
-        return LEFT
-    if "right" in low:
-        return RIGHT
-    tokens = {t.lower() for t in _TOKEN_SPLIT.split(base) if t}
-    # A lone letter anywhere: "L_Hip", "hip_R", and 3ds Max Biped's "Bip01 L Thigh".
-    if len(tokens) > 1 and len(tokens & {"l", "r"}) == 1:
-        return LEFT if "l" in tokens else RIGHT
-    m = _CAMEL_SIDE.match(base)
-    if m:
-        return LEFT if m.group(1) in "lL" else RIGHT
-    return CENTRE
-
-
-def sides(names: tuple[str, ...] | list[str], parents: np.ndarray) -> np.ndarray:
-    """Side of every point; a point whose name says nothing takes its parent's (End Sites, fingers)."""
-    out = np.zeros(len(names), np.int64)
-    for i, name in enumerate(names):
-        s = side_of(name)
-        out[i] = s if s != CENTRE or parents[i] < 0 else out[parents[i]]
-    return out
-
-
-def tints(color: tuple[float, float, float]) -> dict[int, np.ndarray]:
-    """Base colour for centre, cool for left, warm for right: sides read at a glance."""
-    base = np.asarray(color, float)
-    cool, warm = np.array([0.30, 0.58, 0.98]), np.array([0.98, 0.45, 0.30])
-    return {CENTRE: base, LEFT: 0.45 * base + 0.55 * cool, RIGHT: 0.45 * base + 0.55 * warm}
-
-
-def figure_size(extents: np.ndarray) -> float:
-    """One length for the figure: the diagonal of its typical per-frame box."""
-    return float(np.linalg.norm(extents)) or 1.0
+# Z-up to Y-up and back: quarter turns about X, so clips with different up axes share one scene.
+_TURN = {("z", "y"): np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
+         ("y", "z"): np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])}
 
 
 @dataclass(frozen=True)
-class Figure:
-    """The static part of one skeleton's drawing: which points each instance joins, and how."""
+class View:
+    """One tile of the layout: where it sits (x, y from the top, width, height), the clips it
+    shows, its camera rig, its floor and scale, and its fog's radius."""
 
-    a: np.ndarray  # (M,) point index
-    b: np.ndarray  # (M,) point index (== a for a ball)
-    static: np.ndarray  # (M, ROW) float32 with radius, bias and colour filled in
-    max_radius: float
-
-    def __len__(self) -> int:
-        return len(self.a)
+    viewport: tuple[int, int, int, int]
+    clips: tuple[int, ...]
+    rig: camera.Rig
+    stage: Stage
+    fade: float
 
 
-def crowding(parents: np.ndarray, rest: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Which points coincide, and how close the others crowd, among points rigidly tied together.
+def _merged(boxes: np.ndarray) -> np.ndarray:
+    """Boxes of consecutive frames merged so at most _MAX_BOXES remain (still holding every point)."""
+    group = -(-len(boxes) // _MAX_BOXES)
+    if group <= 1:
+        return boxes
+    pad = (-len(boxes)) % group
+    b = np.concatenate([boxes, np.repeat(boxes[-1:], pad, axis=0)]).reshape(-1, group, 2, 3)
+    return np.stack([b[:, :, 0].min(axis=1), b[:, :, 1].max(axis=1)], axis=1)
 
-    Only a point's parent, children and siblings count: their distances are fixed by the
-    skeleton's offsets, so one pose (``rest``) stands for every frame, while two hands touching
-    in that pose prove nothing. Returns ``same`` (N,), the first point each one coincides with
-    (itself if none; helper joints such as MakeHuman's ``__Eye_L``/``__Eye_R`` share one spot),
-    ``near`` (N,), the distance to the nearest tied point that does not coincide, and ``sib``
-    (N,), the same over siblings only (inf where there is none).
+
+def _origin(centre: np.ndarray, spacing: float) -> np.ndarray:
+    """``centre`` rounded to a whole number of the coarsest grid step's decade: moving the scene
+    by it keeps every grid line where it was, and float32 precision where the figure is."""
+    unit = 10.0 ** (math.floor(math.log10(spacing)) + 1)
+    return np.round(centre / unit) * unit
+
+
+class Scene:
+    """Everything fixed for one render of ``clips`` with ``options`` (see the module).
+
+    ``max_fps`` lowers the output rate when ``options.fps`` is not given (GIF plays at most 50).
+    Bad options or clips fail here, before any frame is asked for.
     """
-    parents = np.asarray(parents)
-    n = len(parents)
-    eps = 1e-4 * size
-    same = np.arange(n)
-    near = np.full(n, np.inf)
-    sib = np.full(n, np.inf)
-    for p in np.unique(parents[parents >= 0]):  # a parent precedes its children in BVH order
-        group = np.concatenate([[p], np.flatnonzero(parents == p)])
-        d = np.linalg.norm(rest[group][:, None] - rest[group][None], axis=2)
-        together = d <= eps
-        for k in range(1, len(group)):
-            first = int(np.argmax(together[k]))  # the earliest of the group at this spot
-            if first < k:
-                same[group[k]] = same[group[first]]
-        d[together] = np.inf
-        near[group] = np.minimum(near[group], d.min(axis=1))
-        sib[group[1:]] = np.minimum(sib[group[1:]], d[1:, 1:].min(axis=1, initial=np.inf))
-    return same, near, sib
+
+    def __init__(self, clips: Clip | Sequence[Clip], options: RenderOptions | None = None, *,
+                 max_fps: float | None = None):
+        o = self.options = options or RenderOptions()
+        clips = [clips] if isinstance(clips, Clip) else list(clips)
+        if not clips:
+            raise OptionError("clips", "no clips to render")
+        self.clips = clips
+        for c in clips:
+            if len(c) == 0:
+                raise RenderError(f"{_where(c)}: no frames to render (Frames: 0)")
+        # The output rate: asked for, else the first clip's, within what the output can play.
+        fps = o.fps or min(max(clips[0].fps, MIN_FPS), max_fps or MAX_FPS, MAX_FPS)
+        self.timelines = [timeline.select(len(c), c.frame_time, o.start, o.end, fps, _where(c)) for c in clips]
+        self.fps = self.timelines[0].fps
+        self.length = max(t.length for t in self.timelines)
+        self.up = clips[0].up_axis() if o.up == "auto" else o.up
+        self.upv = camera.UP[self.up]
+        self._turns = [None if u == self.up else _TURN[(u, self.up)]
+                       for u in (c.up_axis() if o.up == "auto" else o.up for c in clips)]
+        self._origin = np.zeros(3)
+        boxes, roots, first = zip(*(self._survey(i) for i in range(len(clips))))
+        overlay = self.overlay = o.layout == "overlay" and len(clips) > 1
+        sizes = [figure.figure_size(np.median(b[:, 1] - b[:, 0], axis=0)) for b in boxes]
+        lo = np.min([b[:, 0].min(axis=0) for b in boxes], axis=0)
+        hi = np.max([b[:, 1].max(axis=0) for b in boxes], axis=0)
+        self._origin = _origin((lo + hi) / 2, max(figure.grid_spacing(s) for s in sizes))
+        boxes = [b - self._origin for b in boxes]
+        roots = [r - self._origin for r in roots]
+        first = [p - self._origin for p in first]
+        self.figures, self.colors = [], []
+        for i, c in enumerate(clips):
+            side = figure.sides(c.names, c.parents)
+            color = parse_color(o.color if i == 0 or not overlay else _PALETTE[(i - 1) % len(_PALETTE)])
+            self.figures.append(figure.build_figure(c.parents, c.is_end_site, np.zeros_like(side) if overlay else side,
+                                                    first[i], o.style, sizes[i], color))
+            self.colors.append(color)
+        side = figure.sides(clips[0].names, clips[0].parents)
+        front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
+        if o.distance is not None and not _DISTANCE[0] * sizes[0] <= o.distance <= _DISTANCE[1] * sizes[0]:
+            lo_d, hi_d = (f * sizes[0] for f in _DISTANCE)
+            raise OptionError("distance", f"{o.distance:g} is out of reach of a figure {sizes[0]:.3g} units across "
+                                          f"(use {lo_d:.3g} to {hi_d:.3g})")
+        self.views = self._layout(boxes, roots, sizes, front)
+        self._labels = Labels([c.name for c in clips], self.colors, self.timelines,
+                              [(v.viewport, v.clips) for v in self.views], o.width, o.height,
+                              overlay=overlay, stamped=o.label, length=self.length)
+
+    # -- made once -----------------------------------------------------------------------------
+    def _raw_positions(self, i: int, k: np.ndarray) -> np.ndarray:
+        clip, clock, turn = self.clips[i], self.timelines[i], self._turns[i]
+        before, weight = clock.sources(k)
+        pos = clip.world_positions(before) if not clock.resampled else clip.positions_from(clip.blend(before, weight))
+        return pos if turn is None else pos @ turn.T
+
+    def positions(self, i: int, k: Sequence[int] | np.ndarray) -> np.ndarray:
+        """World positions (K, N, 3) of clip ``i`` at output frames ``k``, in the scene's axes
+        (its up axis, moved by the scene's origin): where the frames draw them."""
+        return self._raw_positions(i, np.asarray(k, np.int64)) - self._origin
+
+    def _survey(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One chunked pass over clip ``i``'s output frames: each frame's box (F, 2, 3), the root
+        path (F, 3) and the first pose (N, 3)."""
+        n = self.timelines[i].length
+        boxes, roots = np.empty((n, 2, 3)), np.empty((n, 3))
+        root = int(self.clips[i].skeleton.roots[0])
+        first = None
+        for s in range(0, n, CHUNK):
+            pos = self._raw_positions(i, np.arange(s, min(s + CHUNK, n)))
+            if not np.isfinite(pos).all():
+                raise RenderError(f"{_where(self.clips[i])}: joint positions overflow "
+                                  "(the file's numbers are too large)")
+            first = pos[0] if first is None else first
+            boxes[s : s + len(pos), 0] = pos.min(axis=1)
+            boxes[s : s + len(pos), 1] = pos.max(axis=1)
+            roots[s : s + len(pos)] = pos[:, root]
+        return boxes, roots, first
+
+    def _layout(self, boxes, roots, sizes, front) -> list[View]:
+        """Tiles side by side (one per clip, or one for all when overlaid), each with its rig:
+        one scale for all unless the figures' units differ so much that one would be a speck."""
+        o, n = self.options, len(self.clips)
+        groups = [tuple(range(n))] if self.overlay or n == 1 else [(i,) for i in range(n)]
+        w, h = o.width, o.height
+        ports = [(k * w // len(groups), 0, (k + 1) * w // len(groups) - k * w // len(groups), h)
+                 for k in range(len(groups))]
+        rigs = [self._rig(g, vp[2] / h, front, None, boxes, roots) for vp, g in zip(ports, groups)]
+        if len(groups) > 1 and max(sizes) < 2 * min(sizes):
+            far = max(float(np.linalg.norm(r.base.eye - r.base.target)) for r in rigs)
+            rigs = [self._rig(g, vp[2] / h, front, far, boxes, roots) for vp, g in zip(ports, groups)]
+        views = []
+        grounds = [figure.ground_height(float((b[:, 0] @ self.upv).min()), f.max_radius)
+                   for b, f in zip(boxes, self.figures)]
+        floor = np.eye(3)[[a for a in range(3) if self.upv[a] == 0]]  # the floor's two axes
+        for vp, group, rig in zip(ports, groups, rigs):
+            size = max(sizes[i] for i in group)
+            stage = Stage(parse_color(o.background), tuple(self.upv), min(grounds[i] for i in group),
+                          figure.grid_spacing(size), size, min_px=0.6, bones=o.style != "points")
+            reach = max(float(np.ptp(boxes[i].reshape(-1, 3) @ floor.T, axis=0).max()) for i in group)
+            views.append(View(vp, group, rig, stage, max(2.2 * size, 0.6 * reach if rig.still else 0.0)))
+        return views
+
+    def _rig(self, group, aspect: float, front, distance: float | None, boxes, roots) -> camera.Rig:
+        o = self.options
+        held = [self._held(boxes[i]) for i in group]
+        track = None
+        if o.camera == "follow":
+            track = camera.smooth_track(self._held(roots[group[0]]), self.up, max(3, round(self.fps)))
+            held = [b - track[:, None, :] for b in held]
+        pad = max(self.figures[i].max_radius for i in group)  # this tile's figures, in their units
+        merged = np.concatenate([_merged(b) for b in held]) + np.array([[-pad], [pad]])
+        return camera.make_rig(o.camera, camera.box_corners(merged), self.up, aspect,
+                               azimuth=o.azimuth, elevation=o.elevation,
+                               distance=o.distance if distance is None else distance,
+                               view=o.view, front=front, track=track)
+
+    def _held(self, per_frame: np.ndarray) -> np.ndarray:
+        """Per-frame values extended to the output length by holding the last one."""
+        extra = self.length - len(per_frame)
+        return per_frame if extra <= 0 else np.concatenate([per_frame, np.repeat(per_frame[-1:], extra, axis=0)])
+
+    # -- per frame -----------------------------------------------------------------------------
+    def frames(self, indices: Sequence[int] | np.ndarray | None = None) -> Iterator[Frame]:
+        """The ``Frame`` of each output frame in ``indices`` (default all, in order)."""
+        order = np.arange(self.length) if indices is None else self.check_indices(indices)
+        o = self.options
+        for s in range(0, len(order), CHUNK):
+            chunk = order[s : s + CHUNK]
+            rows = [figure.instances(f, self.positions(i, chunk)) for i, f in enumerate(self.figures)]
+            per_view = []
+            for v in self.views:
+                track = v.rig.track
+                shift = np.zeros((len(chunk), 3)) if track is None else track[np.minimum(chunk, len(track) - 1)]
+                view_rows = np.concatenate([rows[i] for i in v.clips], axis=1)
+                per_view.append((figure.back_to_front(view_rows, v.rig.base.eye + shift), shift))
+            for j, k in enumerate(chunk):
+                tiles = []
+                for v, (view_rows, shift) in zip(self.views, per_view):
+                    cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
+                    centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
+                    tiles.append(Tile(v.viewport, cam, view_rows[j], tuple(centre), v.fade, v.stage))
+                yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
+
+    def frame(self, index: int) -> Frame:
+        """The ``Frame`` of output frame ``index``."""
+        return next(self.frames([index]))
+
+    def check_indices(self, indices: Sequence[int] | np.ndarray) -> np.ndarray:
+        """``indices`` as an int64 array; ``OptionError`` for one outside the render."""
+        order = np.asarray(indices, np.int64).reshape(-1)
+        bad = order[(order < 0) | (order >= self.length)]
+        if len(bad):
+            raise OptionError("indices", f"frame {bad[0]} is outside the render's {self.length} frames")
+        return order
 
 
-def build_figure(
-    parents: np.ndarray,
-    is_end_site: np.ndarray,
-    side: np.ndarray,
-    rest: np.ndarray,
-    style: str,
-    size: float,
-    color: tuple[float, float, float],
-) -> Figure:
-    """Instances for one skeleton in ``style``.
-
-    Bones join each point to its parent, roots' children included; bones of zero length in
-    ``rest`` (a typical pose) are dropped, and so are balls and bones that another one already
-    draws at the same spot (coincident helper joints), which would otherwise flicker between
-    two tints as the depth order of equals changes. Balls sit on joints, not End Sites (a bone's
-    rounded end already closes it), except in ``points``, where every point is a ball.
-    """
-    parents = np.asarray(parents)
-    n = len(parents)
-    r_joint, r_bone = (f * size for f in RADII[style])
-    same, near, sib = crowding(parents, rest, size)
-    # One spot, one tint: a spot that left and right helpers share is drawn neutral.
-    spot_side = np.asarray(side, np.int64).copy()
-    for j in np.flatnonzero(same != np.arange(n)):
-        if spot_side[same[j]] != side[j]:
-            spot_side[same[j]] = CENTRE
-    child = np.flatnonzero(parents >= 0)
-    length = np.linalg.norm(rest[child] - rest[parents[child]], axis=1) if len(child) else np.zeros(0)
-    keep = length > 1e-4 * size
-    child, length = child[keep], length[keep]
-    colors = tints(color)
-
-    rows, a_idx, b_idx = [], [], []
-    if r_bone > 0:
-        # A short bone gets thinner, never fatter than a third of its length, and bones fanning
-        # out to close siblings (metacarpals, face bones) no fatter than half their spacing.
-        radius = np.minimum(np.minimum(r_bone, length / 3), 0.5 * sib[child])
-        drawn = set()
-        for c, r in zip(child, radius):
-            ends = (int(same[parents[c]]), int(same[c]))
-            if ends in drawn:
-                continue
-            drawn.add(ends)
-            s = int(spot_side[same[c]])
-            rows.append((r, BIAS["centre" if s == CENTRE else "side"], colors[s]))
-            a_idx.append(parents[c])
-            b_idx.append(c)
-    if r_joint > 0:
-        # A ball is no wider than half the gap to its nearest tied neighbour: balls never overlap.
-        balls = np.arange(n) if style == "points" else np.flatnonzero(~np.asarray(is_end_site))
-        for j in balls:
-            if same[j] != j:
-                continue
-            rows.append((min(r_joint, 0.5 * near[j]), BIAS["joint"], colors[int(spot_side[j])]))
-            a_idx.append(j)
-            b_idx.append(j)
-
-    static = np.zeros((len(rows), ROW), np.float32)
-    for k, (r, bias, col) in enumerate(rows):
-        static[k, 3] = r
-        static[k, 7] = bias * r
-        static[k, 8:11] = col
-        static[k, 11] = 1.0
-    max_radius = float(static[:, 3].max()) if len(rows) else 0.0
-    return Figure(np.asarray(a_idx, np.int64), np.asarray(b_idx, np.int64), static, max_radius)
+def _where(clip: Clip) -> str:
+    return clip.source if clip.source != "<string>" else clip.name
 
 
-def instances(figure: Figure, positions: np.ndarray) -> np.ndarray:
-    """(F, M, ROW) float32 instance rows for positions (F, N, 3)."""
-    out = np.broadcast_to(figure.static, (len(positions),) + figure.static.shape).copy()
-    out[:, :, 0:3] = positions[:, figure.a]
-    out[:, :, 4:7] = positions[:, figure.b]
-    return out
+def load_all(clips: ClipLike | Sequence[ClipLike], read: ReadOptions) -> list[Clip]:
+    """Clips as given, paths loaded with ``read``."""
+    items = list(clips) if isinstance(clips, (list, tuple)) else [clips]
+    return [c if isinstance(c, Clip) else load(c, read) for c in items]
 
 
-def back_to_front(rows: np.ndarray, eye: np.ndarray | list[np.ndarray]) -> np.ndarray:
-    """Rows (F, M, ROW) sorted farthest first from ``eye`` (one (3,) or one per frame), so each
-    shape's soft edge blends over what lies behind it."""
-    mid = 0.5 * (rows[:, :, 0:3] + rows[:, :, 4:7])
-    eye = np.asarray(eye, np.float32).reshape(-1, 1, 3)
-    dist = np.einsum("fmk,fmk->fm", mid - eye, mid - eye)
-    order = np.argsort(-dist, axis=1)
-    return np.take_along_axis(rows, order[:, :, None], axis=1)
-
-
-# Soft shadows straight down (gl.py draws them, render.py bounds them): parts higher than
-# SHADOW_HEIGHT x figure size cast none; the shadow's reach grows with height.
-SHADOW_HEIGHT = 0.35
-SHADOW_SPREAD = 0.30
-SHADOW_BASE = 0.02
-
-
-def shadow_reach(radius: np.ndarray, height: np.ndarray, size: float) -> np.ndarray:
-    """How far from its axis a capsule's shadow reaches on the floor (as shadow.vert.glsl)."""
-    return radius + SHADOW_SPREAD * np.clip(height, 0, SHADOW_HEIGHT * size) + SHADOW_BASE * size
-
-
-def ground_height(lowest: float, radius: float) -> float:
-    """The floor: under the lowest point of the whole clip by the drawn radius there, so feet rest on it."""
-    return lowest - radius
-
-
-def grid_spacing(size: float) -> float:
-    """A round grid step (1, 2 or 5 times a power of ten) near a quarter of the figure's size."""
-    target = size / 4
-    exp = np.floor(np.log10(target))
-    for m in (1, 2, 5, 10):
-        if m * 10**exp >= target * 0.7:
-            return float(m * 10**exp)
-    return float(10 ** (exp + 1))
+def prepare(clips: ClipLike | Sequence[ClipLike], options: RenderOptions | None = None, *,
+            read: ReadOptions | None = None, max_fps: float | None = None, **fields: Any) -> Scene:
+    """A ``Scene`` for ``clips`` (Clips or paths, loaded with ``read``). ``fields``: any
+    ``RenderOptions`` or ``ReadOptions`` field as a keyword, over ``options``/``read``."""
+    options, read = build(options, read, fields)
+    return Scene(load_all(clips, read), options, max_fps=max_fps)

@@ -4,59 +4,38 @@ papers (the point model and the stick model, four key frames each).
 Panels are renders at the options' size; each has a caption band below it with the capture's
 own frame number and time. Several styles make several row blocks, one style each, sharing the
 same key frames. Panels sit on white with a ``GAP``-pixel gutter around and between them.
+
+Everything about the sheet is known before anything is rendered, so an impossible one is
+refused first (an ``OptionError`` naming the field): no key frames, one past the end, more than
+``MAX_PANELS`` panels or more than ``MAX_PIXELS`` pixels. A typo such as one key frame every
+``1e-300s`` can neither hang nor exhaust memory. Panels are drawn straight into the sheet.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 import os
-from pathlib import Path
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
-from .check import evenly_spaced, output_length, parse_frames, write_png
-from .errors import OutputError, RenderError
+from . import files, timeline
+from .clip import Clip, load
+from .encode import Output
+from .errors import OptionError, OutputError
 from .font import LINE_HEIGHT, draw_text, text_mask
-from .options import STYLES, RenderOptions
+from .gl import Renderer
+from .options import STYLES, ReadOptions, RenderOptions, Time
+from .scene import Scene
 
 GAP = 8  # white pixels around and between panels
 PAPER = 255
 INK = (40, 40, 40)
-
-
-def parse_frame_choice(text: str) -> tuple[int | None, list[int] | None]:
-    """``--frames``: ``"4"`` is a count (4, None); ``"0,40,80"`` a list (None, [0, 40, 80])."""
-    if "," in text:
-        return None, parse_frames(text)
-    try:
-        count = int(text)
-    except ValueError:
-        raise RenderError(f"--frames {text!r}: expected a count (4) or frame numbers (0,40,80)") from None
-    if count < 1:
-        raise RenderError(f"--frames must be at least 1, got {count}")
-    return count, None
-
-
-def parse_every(text: str, fps: float) -> float:
-    """An interval in output frames: ``"0.5s"`` seconds, or ``"30"`` frames."""
-    value = text.strip().lower()
-    try:
-        step = float(value[:-1]) * fps if value.endswith("s") else float(int(value))
-    except ValueError:
-        raise RenderError(f"--every {text!r}: expected seconds (0.5s) or a frame count (30)") from None
-    if not step > 0:
-        raise RenderError(f"--every {text!r} must be positive")
-    return step
-
-
-def keyframes(length: int, *, count: int | None = None, every: float | None = None) -> list[int]:
-    """Output frame numbers: one every ``every`` frames from the first, else ``count`` (default
-    ``check.DEFAULT_COUNT``) spread evenly, first and last included."""
-    if length <= 0:
-        raise RenderError("the clip has no frames to put on a sheet")
-    if every is not None:
-        return sorted({int(round(i * every)) for i in range(int(math.floor((length - 1) / every + 1e-9)) + 1)})
-    return evenly_spaced(length, count) if count else evenly_spaced(length)
+KEY_FRAMES = 4  # key frames when none are chosen
+MAX_PANELS = 500  # more is a typo, not a figure for a paper
+MAX_PIXELS = 200_000_000  # 600 MB of RGB: more is a typo too
 
 
 def caption_scale(width: int) -> int:
@@ -75,83 +54,159 @@ def caption_height(lines: int, width: int) -> int:
     return (lines * LINE_HEIGHT - 1 + 6) * caption_scale(width)
 
 
-def compose(rows: list[list[np.ndarray]], captions: list[list[list[str]]]) -> np.ndarray:
-    """Panels (all the same size) in rows on white, each captioned below with its parts (see
-    ``caption_text``), centred and clipped to the panel's width."""
-    h, w = rows[0][0].shape[:2]
-    scale = caption_scale(w)
-    texts = [[caption_text(parts, w) for parts in row] for row in captions]
-    band = caption_height(max(t.count("\n") + 1 for row in texts for t in row), w)
-    columns = max(len(r) for r in rows)
-    sheet = np.full((GAP + len(rows) * (h + band + GAP), GAP + columns * (w + GAP), 3), PAPER, np.uint8)
-    for r, (panels, row) in enumerate(zip(rows, texts)):
-        y = GAP + r * (h + band + GAP)
-        for c, (panel, text) in enumerate(zip(panels, row)):
-            x = GAP + c * (w + GAP)
-            sheet[y : y + h, x : x + w] = panel[..., :3]
-            caption = sheet[y + h : y + h + band, x : x + w]  # a view: drawing is clipped to it
-            for i, line in enumerate(text.split("\n")):
-                left = max(0, (w - text_mask(line, scale).shape[1]) // 2)
-                draw_text(caption, line, left, (3 + i * LINE_HEIGHT) * scale, INK, scale, shadow=False)
-    return sheet
+@dataclass(frozen=True)
+class Layout:
+    """Rows of panels of one size, each captioned below (see ``caption_text``): where each
+    goes and how large the sheet is, before any panel exists."""
+
+    width: int  # of a panel
+    height: int
+    texts: tuple[tuple[str, ...], ...]  # per row, per panel
+
+    @classmethod
+    def of(cls, width: int, height: int, captions: Sequence[Sequence[list[str]]]) -> Layout:
+        return cls(width, height, tuple(tuple(caption_text(parts, width) for parts in row) for row in captions))
+
+    @property
+    def band(self) -> int:
+        return caption_height(max(t.count("\n") + 1 for row in self.texts for t in row), self.width)
+
+    @property
+    def size(self) -> tuple[int, int]:
+        """The sheet's (width, height)."""
+        columns = max(len(row) for row in self.texts)
+        return GAP + columns * (self.width + GAP), GAP + len(self.texts) * (self.height + self.band + GAP)
+
+    def place(self, row: int, column: int) -> tuple[int, int]:
+        """Top-left (y, x) of a panel."""
+        return GAP + row * (self.height + self.band + GAP), GAP + column * (self.width + GAP)
+
+    def paper(self) -> np.ndarray:
+        """The sheet with its captions, centred and clipped to the panels' width, and no panels."""
+        width, height = self.size
+        sheet = np.full((height, width, 3), PAPER, np.uint8)
+        scale, band = caption_scale(self.width), self.band
+        for r, row in enumerate(self.texts):
+            for c, text in enumerate(row):
+                y, x = self.place(r, c)
+                caption = sheet[y + self.height : y + self.height + band, x : x + self.width]  # a view: clips drawing
+                for i, line in enumerate(text.split("\n")):
+                    left = max(0, (self.width - text_mask(line, scale).shape[1]) // 2)
+                    draw_text(caption, line, left, (3 + i * LINE_HEIGHT) * scale, INK, scale, shadow=False)
+        return sheet
+
+    def paste(self, sheet: np.ndarray, row: int, column: int, panel: np.ndarray) -> None:
+        y, x = self.place(row, column)
+        sheet[y : y + self.height, x : x + self.width] = panel[..., :3]
 
 
-def make_sheet(
-    clip,
-    options: RenderOptions,
-    *,
-    count: int | None = None,
-    every: str | None = None,
-    frames: list[int] | None = None,
-    styles: list[str] | None = None,
-    columns: int | None = None,
-) -> np.ndarray:
-    """The sheet as an (H, W, 3) uint8 image. Key frames: ``frames`` (output frame numbers),
-    else one ``every`` interval, else ``count`` evenly spaced."""
-    from .gl import Renderer
-    from .render import capture_time
-    from .render import frames as render_frames
+def keyframes(length: int, fps: float, *, count: int | None = None, frames: Sequence[int] | None = None,
+              every: Time | str | float | None = None, styles: int = 1) -> list[int]:
+    """Output frame numbers for the panels: ``frames`` as given, else one ``every`` interval
+    (output frames, or seconds at ``fps``; under one frame is every frame), else ``count``
+    (default ``KEY_FRAMES``) spread evenly, first and last included. ``OptionError`` naming
+    the field for none, one past the end, or more than ``MAX_PANELS`` panels over ``styles``
+    styles: the count is known before any list is made."""
+    if frames is not None:
+        field, picks = "frames", [_whole("frames", f, 0) for f in frames]
+        if not picks:
+            raise OptionError("frames", "no key frames given")
+        if max(picks) >= length:
+            raise OptionError("frames", f"frame {max(picks)} is past the end of the render ({length} frames)")
+        n, make = len(picks), lambda: picks
+    elif every is not None:
+        field, every = "every", Time.parse(every, "every")
+        if every.amount <= 0:
+            raise OptionError("every", f"must be positive, got {every}")
+        step = max(every.frames(1.0 / fps), 1.0)
+        n, make = math.floor((length - 1) / step + 1e-9) + 1, lambda: timeline.every(length, step)
+    else:
+        field = "count"
+        n = min(_whole("count", KEY_FRAMES if count is None else count, 1), length)
+        make = lambda: timeline.evenly_spaced(length, n)  # noqa: E731
+    if n * styles > MAX_PANELS:
+        raise OptionError(field, f"{n:,} key frames x {styles} style(s) would be more than the {MAX_PANELS} "
+                                 "panels a sheet may have")
+    return make()
 
-    styles = styles or [options.style]
-    for style in styles:
+
+def _whole(field: str, value: object, low: int) -> int:
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < low:
+        raise OptionError(field, f"must be a whole number, at least {low}, got {value!r}")
+    return int(value)
+
+
+def captions(clock: timeline.Timeline, picks: list[int], style: str | None = None) -> list[list[str]]:
+    """Each panel's caption parts: its style (when several share the sheet), the capture's own
+    frame number and time."""
+    stamps = [clock.capture_time(k) for k in picks]
+    return [([style] if style else []) + [f"frame {frame}", f"{t:.2f} s"] for frame, t in stamps]
+
+
+def _styles(styles: Sequence[str] | None, default: str) -> list[str]:
+    chosen = [default] if styles is None else list(styles)
+    if not chosen:
+        raise OptionError("styles", "no styles given")
+    for style in chosen:
         if style not in STYLES:
-            raise RenderError(f"unknown style {style!r}; choose from {', '.join(STYLES)}")
-    length = output_length(clip, options)
-    fps = options.fps or clip.fps
-    picks = frames or keyframes(length, count=count, every=parse_every(every, fps) if every else None)
-    if picks[-1] >= length:
-        raise RenderError(f"frame {picks[-1]} is past the end ({length} frames)")
-    columns = min(columns or len(picks), len(picks))
-    start = 0.0 if options.start is None else clip.frame_number(options.start, name="start") * clip.frame_time
-    stamps = [capture_time(start, clip.frame_time, i, fps) for i in picks]
-    labels = [[f"frame {frame}", f"{t:.2f} s"] for frame, t in stamps]
-    rows, captions = [], []
-    with Renderer(options.width, options.height, msaa=options.msaa) as renderer:  # one GL context
-        for style in styles:
-            panels = list(render_frames(clip, options.replace(style=style), indices=picks, renderer=renderer))
-            prefix = [style] if len(styles) > 1 else []
-            for at in range(0, len(picks), columns):
-                rows.append(panels[at : at + columns])
-                captions.append([prefix + parts for parts in labels[at : at + columns]])
-    return compose(rows, captions)
+            raise OptionError("styles", f"unknown style {style!r}; choose from {', '.join(STYLES)}")
+    return chosen
+
+
+def _target(output: str | os.PathLike, source: str | os.PathLike | Clip) -> Output:
+    """The sheet's file, checked before any work: one PNG, writable, not the input."""
+    path = os.fspath(output)
+    target = Output.parse(path) if os.path.splitext(path)[1].lower() == ".png" else None
+    if target is None or target.sequence:
+        raise OutputError(f"a sheet is one PNG image, not {path!r}")
+    target.check_writable()
+    input_path = source.source if isinstance(source, Clip) else os.fspath(source)
+    if input_path != "<string>" and target.overwrites(input_path):
+        raise OutputError(f"output {path!r} would overwrite the input {input_path!r}")
+    return target
 
 
 def write_sheet(
-    source: str | os.PathLike,
+    source: str | os.PathLike | Clip,
     output: str | os.PathLike,
     options: RenderOptions,
+    read: ReadOptions | None = None,
     *,
-    positions: str = "auto",
-    **choice,
+    count: int | None = None,
+    frames: Sequence[int] | None = None,
+    every: Time | None = None,
+    columns: int | None = None,
+    styles: Sequence[str] | None = None,
+    device: int | None = None,
 ) -> tuple[int, int]:
-    """Load ``source``, make its sheet (``choice``: ``make_sheet``'s keywords) and write it to
-    ``output`` as one PNG, atomically; returns the sheet's (width, height)."""
-    from .clip import load
-    from .encode import check_writable, is_sequence, output_kind
-
-    if output_kind(output) != "png" or is_sequence(output):
-        raise OutputError(f"a sheet is one PNG image, not {os.fspath(output)!r}")
-    check_writable(output)
-    image = make_sheet(load(source, positions), options, **choice)
-    write_png(Path(output), image)
-    return image.shape[1], image.shape[0]
+    """Write ``source``'s key-frame sheet to ``output``, one PNG, atomically; returns its
+    (width, height). Key frames: see ``keyframes``; ``columns``: panels per row (default all
+    in one); ``styles``: one block of rows each (default ``options.style``). Everything is
+    checked before the first panel is drawn."""
+    target = _target(output, source)
+    chosen = _styles(styles, options.style)
+    if columns is not None:
+        _whole("columns", columns, 1)
+    clip = source if isinstance(source, Clip) else load(source, read)
+    first = Scene(clip, options.replace(style=chosen[0]))
+    picks = keyframes(first.length, first.fps, count=count, frames=frames, every=every, styles=len(chosen))
+    per_row = min(columns or len(picks), len(picks))
+    block = -(-len(picks) // per_row)  # rows per style
+    rows: list[list[list[str]]] = []
+    for style in chosen:
+        parts = captions(first.timelines[0], picks, style if len(chosen) > 1 else None)
+        rows += [parts[at : at + per_row] for at in range(0, len(picks), per_row)]
+    layout = Layout.of(options.width, options.height, rows)
+    width, height = layout.size
+    if width * height > MAX_PIXELS:
+        raise OptionError("size", f"the sheet would be {width}x{height} pixels, more than "
+                                  f"{MAX_PIXELS // 10**6} megapixels; choose a smaller size or fewer key frames")
+    sheet = layout.paper()
+    with Renderer(options.width, options.height, options.msaa, device=device) as renderer:
+        for b, style in enumerate(chosen):
+            scene = first if b == 0 else Scene(clip, options.replace(style=style))
+            for j, frame in enumerate(scene.frames(picks)):
+                renderer.draw(frame)
+                layout.paste(sheet, b * block + j // per_row, j % per_row, renderer.rgba())
+    files.write_png(target.path, sheet)
+    return width, height

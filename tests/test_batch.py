@@ -1,5 +1,7 @@
-"""``bvhrender batch``: discovery, shards, skips and the report as functions; then real runs
-through the CLI (EGL on llvmpipe, the bundled ffmpeg) over tiny synthetic captures."""
+"""``bvhrender batch``: real runs (EGL on llvmpipe, the bundled ffmpeg) over tiny synthetic
+captures, through ``batch.run`` in-process; signals and killed processes through a small driver
+script in a process of its own, which prints the frames it is told of so a test can act after
+N frames."""
 
 from __future__ import annotations
 
@@ -8,110 +10,71 @@ import os
 import signal
 import subprocess
 import sys
-import time
+import threading
 from pathlib import Path
 
 import pytest
 
-from bvhrender import batch
-from bvhrender.batch import Job, Record
+from bvhrender import batch, dataset, files
+from bvhrender.batch import Record, Summary, write_report
+from bvhrender.errors import OptionError, OutputError, RenderError
+from bvhrender.options import RenderOptions
+
 from bvh_synth import write_bvh
+from conftest import assert_one_line_error, decode, run_bvhrender
 
-SIZE = ["--size", "96x72"]
-
-
-def bvhrender(*args: str, **kwargs) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "bvhrender", *args], capture_output=True, text=True, **kwargs)
-
-
-# -- pure parts -----------------------------------------------------------------------------------
-def test_discover_is_recursive_sorted_and_relative(tmp_path):
-    for name in ["b.bvh", "a/z.bvh", "a/b/c.bvh", "notes.txt", "a/skip.BVH.txt"]:
-        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
-        (tmp_path / name).write_text("x")
-    (tmp_path / "folder.bvh").mkdir()
-    assert batch.discover(tmp_path) == [Path("a/b/c.bvh"), Path("a/z.bvh"), Path("b.bvh")]
-    assert batch.discover(tmp_path, "a/*.bvh") == [Path("a/z.bvh")]
+SMALL = RenderOptions(width=96, height=72)
+LATIN1 = os.fsdecode(b"caf\xe9")  # not UTF-8
+BROKEN = "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n"  # line 4: two numbers
 
 
-@pytest.mark.parametrize("n", [1, 2, 3, 7, 16])
-def test_shards_cover_every_file_exactly_once(n):
-    names = [Path(f"subject_{i // 40:02d}/take_{i:04d}.bvh") for i in range(1000)]
-    shards = [[p for p in names if batch.in_shard(p, k, n)] for k in range(n)]
-    assert sorted(p for s in shards for p in s) == sorted(names)
-    assert sum(len(s) for s in shards) == len(names)
-    assert min(len(s) for s in shards) > 0.7 * len(names) / n  # CRC-32 spreads them evenly
+def run(src: Path, out: Path, **kwargs) -> dict[str, dict]:
+    """``batch.run`` at 96x72 with one worker unless told; each file's report record by the
+    input's path relative to ``src``, plus the summary under ``"summary"``."""
+    report = src.parent / "report.json"
+    kwargs.setdefault("jobs", 1)
+    batch.run(src, out, kwargs.pop("options", SMALL), report=report, **kwargs)
+    doc = json.loads(report.read_text())
+    return {"summary": doc["summary"], **{os.path.relpath(r["input"], src): r for r in doc["files"]}}
 
 
-def test_shard_depends_on_the_name_only():
-    p = Path("a/b.bvh")
-    assert batch.in_shard(p, 3, 8) == batch.in_shard(Path("a") / "b.bvh", 3, 8)
-    k = [k for k in range(8) if batch.in_shard(p, k, 8)]
-    assert len(k) == 1
+def statuses(result: dict[str, dict]) -> dict[str, str]:
+    return {name: r["status"] for name, r in result.items() if name != "summary"}
 
 
-@pytest.mark.parametrize("text, expected", [("0/4", (0, 4)), ("3/4", (3, 4)), ("0/1", (0, 1))])
-def test_parse_shard(text, expected):
-    assert batch.parse_shard(text) == expected
+def tree(root: Path) -> dict[str, int]:
+    """Every file under ``root`` (hidden temporaries included) and its mtime."""
+    return {p.relative_to(root).as_posix(): p.stat().st_mtime_ns for p in root.rglob("*") if p.is_file()}
 
 
-@pytest.mark.parametrize("text", ["4/4", "-1/4", "1", "a/b", "1/0", "1/2/3"])
-def test_parse_shard_rejects(text):
-    with pytest.raises(batch.RenderError, match="--shard"):
-        batch.parse_shard(text)
+def temporaries(root: Path) -> list[str]:
+    return [p.relative_to(root).as_posix() for p in root.rglob("*") if ".bvhrender-" in p.name]
 
 
-def test_output_paths_mirror_the_tree(tmp_path):
-    rel = Path("walks/01.bvh")
-    assert batch.output_path(rel, tmp_path, "mp4") == tmp_path / "walks/01.mp4"
-    assert batch.output_path(rel, tmp_path, "gif") == tmp_path / "walks/01.gif"
-    png = batch.output_path(rel, tmp_path, "png")
-    assert png == tmp_path / "walks/01/%05d.png"
-    assert batch.completion_path(png) == tmp_path / "walks/01" / batch.DONE_MARKER
+def empty_folders(root: Path) -> list[str]:
+    return sorted(d.relative_to(root).as_posix() for d in root.rglob("*") if d.is_dir() and not any(d.iterdir()))
 
 
-def test_up_to_date_needs_a_complete_output_newer_than_the_bvh(tmp_path):
-    bvh = tmp_path / "a.bvh"
-    bvh.write_text("x")
-    video, frames = tmp_path / "a.mp4", tmp_path / "a" / "%05d.png"
-    assert not batch.is_up_to_date(bvh, video)
-    video.write_text("x")
-    os.utime(bvh, ns=(1_000_000_000, 1_000_000_000))
-    assert batch.is_up_to_date(bvh, video)
-    os.utime(bvh, ns=(video.stat().st_mtime_ns,) * 2)  # same time: not newer, render again
-    assert not batch.is_up_to_date(bvh, video)
-    frames.parent.mkdir()
-    (frames.parent / "00000.png").write_text("x")  # frames without the marker: incomplete
-    assert not batch.is_up_to_date(tmp_path / "a.bvh", frames)
-    os.utime(bvh, ns=(1_000_000_000, 1_000_000_000))
-    batch.completion_path(frames).touch()
-    assert batch.is_up_to_date(bvh, frames)
+def frames_of(bvh: Path) -> int:
+    return int(bvh.read_text().split("Frames: ")[1].split()[0])
 
 
-def test_plan_orders_longest_first_and_skips(tmp_path):
-    for name, size in [("small.bvh", 10), ("big.bvh", 1000), ("mid/m.bvh", 100), ("done.bvh", 500)]:
-        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
-        (tmp_path / name).write_text("x" * size)
-        os.utime(tmp_path / name, ns=(1_000_000_000, 1_000_000_000))
-    out = tmp_path / "out"
-    out.mkdir()
-    (out / "done.mp4").write_text("video")
-    todo, skipped = batch.plan(tmp_path, batch.discover(tmp_path), out, "mp4", skip_existing=True)
-    assert [Path(j.input).name for j in todo] == ["big.bvh", "m.bvh", "small.bvh"]
-    assert skipped == [Job(str(tmp_path / "done.bvh"), str(out / "done.mp4"))]
-    todo, skipped = batch.plan(tmp_path, batch.discover(tmp_path), out, "mp4", skip_existing=False)
-    assert len(todo) == 4 and not skipped
+def dataset_of(root: Path, count: int, frames: int = 5) -> list[Path]:
+    """``count`` good captures over nested folders, each a frame longer than the last."""
+    return [write_bvh(root / f"s{i % 3}" / ("deep" if i % 2 else "") / f"take{i}.bvh", frames + i)
+            for i in range(count)]
 
 
+# -- the report ------------------------------------------------------------------------------------
 def test_report_and_summary(tmp_path):
     records = [Record("a.bvh", "a.mp4", "rendered", None, 100, 1.5),
                Record("b.bvh", "b.mp4", "failed", "b.bvh:3: bad", 0, 0.1),
                Record("c.bvh", "c.mp4", "skipped")]
-    summary = batch.summarize(records, seconds=2.0)
+    summary = Summary.of(records, seconds=2.0)
     assert (summary.rendered, summary.failed, summary.skipped, summary.frames) == (1, 1, 1, 100)
     assert summary.fps == 50.0
-    assert "rendered 1, skipped 1, failed 1" in summary.line()
-    batch.write_report(tmp_path / "run.json", records, summary)
+    assert summary.line().startswith("rendered 1, skipped 1, failed 1 in 2.0 s")
+    write_report(tmp_path / "run.json", records, summary)
     doc = json.loads((tmp_path / "run.json").read_text())
     assert doc["files"][1] == {"input": "b.bvh", "output": "b.mp4", "status": "failed",
                                "error": "b.bvh:3: bad", "frames": 0, "seconds": 0.1}
@@ -119,191 +82,382 @@ def test_report_and_summary(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["run.json"]
 
 
-# -- real runs ------------------------------------------------------------------------------------
-def dataset(root: Path, count: int, frames: int = 5) -> list[Path]:
-    """``count`` good captures spread over nested folders."""
-    return [write_bvh(root / f"s{i % 3}" / ("deep" if i % 2 else "") / f"take{i}.bvh", frames + i)
-            for i in range(count)]
+FULL_DISK = """
+import resource, sys
+from bvhrender.batch import Record, Summary, write_report
+from bvhrender.errors import OutputError
+resource.setrlimit(resource.RLIMIT_FSIZE, (200, resource.getrlimit(resource.RLIMIT_FSIZE)[1]))
+records = [Record(f"in/{i}.bvh", f"out/{i}.mp4", "rendered", None, 10, 0.1) for i in range(50)]
+try:
+    write_report(sys.argv[1], records, Summary.of(records, 1.0))
+except OutputError as e:
+    print(e)
+"""
 
 
-def outputs(root: Path) -> dict[str, int]:
-    """Every file under ``root`` (hidden temporaries included) and its mtime."""
-    return {p.relative_to(root).as_posix(): p.stat().st_mtime_ns for p in root.rglob("*") if p.is_file()}
-
-
-def test_batch_with_bad_files_renders_the_rest(tmp_path):
-    src, out = tmp_path / "in", tmp_path / "out"
-    good = dataset(src, 3)
-    (src / "s1" / "broken.bvh").write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n")
-    write_bvh(src / "empty.bvh", rows=[])
-    result = bvhrender("batch", str(src), "-o", str(out), "--jobs", "2", "--report", str(tmp_path / "run.json"), *SIZE)
-    assert result.returncode == 1, result.stderr
-    assert f"{src / 's1' / 'broken.bvh'}:4:" in result.stderr  # file:line: reason
-    assert "rendered 3, skipped 0, failed 2" in result.stderr
-    assert "Traceback" not in result.stderr
-    assert sorted(outputs(out)) == sorted(str(p.relative_to(src).with_suffix(".mp4").as_posix()) for p in good)
-    doc = json.loads((tmp_path / "run.json").read_text())
-    by_name = {Path(r["input"]).name: r for r in doc["files"]}
-    assert by_name["broken.bvh"]["status"] == "failed" and ":4:" in by_name["broken.bvh"]["error"]
-    assert by_name["empty.bvh"]["status"] == "failed" and "no frames" in by_name["empty.bvh"]["error"]
-    for p in good:
-        r = by_name[p.name]
-        assert r["status"] == "rendered" and r["error"] is None and r["seconds"] > 0
-        assert r["frames"] == int(p.read_text().split("Frames: ")[1].split()[0])
-        assert Path(r["output"]).is_file()
-    assert doc["summary"]["rendered"] == 3 and doc["summary"]["failed"] == 2
-
-
-def test_shards_cover_the_dataset_then_resume_skips_them(tmp_path):
-    """Shard 0/2, then shard 1/2 with ``--skip-existing`` (which would skip a file rendered by
-    both, so none is), then the whole set with ``--skip-existing``: nothing left to do, and no
-    output touched again (mtimes)."""
-    src, out = tmp_path / "in", tmp_path / "out"
-    files = {p.relative_to(src) for p in dataset(src, 6)}
-
-    def run(*args: str) -> dict[Path, str]:
+@pytest.mark.parametrize("case", ["full disk", "not a folder"])
+def test_a_report_that_cannot_be_written_is_an_output_error(tmp_path, case):
+    """A full disk (a file-size limit stands in: the write fails half way) or a path through a
+    file: ``OutputError`` naming the report, no temporary left, an old report kept."""
+    if case == "full disk":
         report = tmp_path / "run.json"
-        result = bvhrender("batch", str(src), "-o", str(out), "--jobs", "2", "--format", "png", "--skip-existing",
-                           "--report", str(report), *SIZE, *args)
-        assert result.returncode == 0, result.stderr
-        return {Path(r["input"]).relative_to(src): r["status"] for r in json.loads(report.read_text())["files"]}
-
-    shard0 = run("--shard", "0/2")
-    assert set(shard0.values()) == {"rendered"} and 0 < len(shard0) < len(files)
-    assert {Path(name).parent for name in outputs(out)} == {f.with_suffix("") for f in shard0}
-    first = outputs(out)
-    shard1 = run("--shard", "1/2")
-    assert set(shard1.values()) == {"rendered"} and set(shard0) | set(shard1) == files
-    second = outputs(out)
-    assert {k: second[k] for k in first} == first  # shard 1 did not touch shard 0's frames
-    assert run() == {f: "skipped" for f in files}
-    assert outputs(out) == second
-    frames = sorted(name for name in second if name.startswith("s0/take0/"))
-    assert frames == [f"s0/take0/{batch.DONE_MARKER}"] + [f"s0/take0/{i:05d}.png" for i in range(5)]
+        report.write_text("old")
+        done = subprocess.run([sys.executable, "-c", FULL_DISK, str(report)], capture_output=True, text=True)
+        assert str(report) in done.stdout and "Traceback" not in done.stderr, (done.stdout, done.stderr)
+        assert report.read_text() == "old"
+    else:
+        (tmp_path / "file").write_text("x")
+        with pytest.raises(OutputError, match="file/run.json"):
+            write_report(tmp_path / "file" / "run.json", [], Summary.of([], 1.0))
+    assert temporaries(tmp_path) == []
 
 
-def test_edited_capture_renders_again(tmp_path):
+# -- usage errors: before any work -------------------------------------------------------------------
+@pytest.mark.parametrize("kwargs, field", [
+    ({"pattern": "../*.bvh"}, "glob"), ({"pattern": "/tmp/*.bvh"}, "glob"), ({"pattern": ""}, "glob"),
+    ({"shard": "2/2"}, "shard"), ({"shard": (2, 2)}, "shard"), ({"shard": (0,)}, "shard"), ({"shard": "x"}, "shard"),
+    ({"options": RenderOptions(width=97, height=72)}, "size"), ({"fmt": "avi"}, "format"),
+    ({"jobs": 0}, "jobs"), ({"device": "gpu"}, "device"), ({"device": -1}, "device"), ({"device": 10**6}, "device"),
+    ({"report": "IN"}, "report"), ({"report": "IN/missing/run.json"}, "report"),
+    ({"report": "IN/take.bvh"}, "report"), ({"report": "OUT/take.mp4"}, "report"),
+])
+def test_usage_errors_come_before_any_work(tmp_path, kwargs, field):
     src, out = tmp_path / "in", tmp_path / "out"
-    a, b = dataset(src, 2)
-    assert bvhrender("batch", str(src), "-o", str(out), "--jobs", "1", *SIZE).returncode == 0
-    before = outputs(out)
-    edited = max(before.values()) + 1_000_000_000  # as if saved a second after the renders
+    write_bvh(src / "take.bvh", 3)
+    if field == "report" and "OUT" in kwargs["report"]:
+        out.mkdir()  # the folder is there; only the report's name is wrong
+    before = tree(tmp_path)
+    kwargs = {k: v.replace("IN", str(src)).replace("OUT", str(out)) if k == "report" else v for k, v in kwargs.items()}
+    with pytest.raises(OptionError) as error:
+        batch.run(src, out, kwargs.pop("options", SMALL), **kwargs)
+    assert error.value.field == field
+    assert tree(tmp_path) == before
+
+
+# -- where outputs go -------------------------------------------------------------------------------
+def test_outputs_always_land_inside_the_output_folder(tmp_path):
+    """``..bvh`` would have become ``OUT/...mp4`` or ``OUT/..`` plus a suffix: now a failed record."""
+    src, out = tmp_path / "in", tmp_path / "out"
+    write_bvh(src / "..bvh", 3)
+    write_bvh(src / "a" / "..bvh", 3)
+    write_bvh(src / "take.bvh", 3)
+    outside = tree(tmp_path)
+    result = run(src, out)
+    assert statuses(result) == {"..bvh": "failed", "a/..bvh": "failed", "take.bvh": "rendered"}
+    assert result["..bvh"]["output"] is None and "no output name" in result["..bvh"]["error"]
+    after = tree(tmp_path)
+    assert {k: v for k, v in after.items() if not k.startswith("out/") and k != "report.json"} == outside
+    assert sorted(tree(out)) == ["take.mp4"]
+
+
+def test_captures_under_an_output_folder_inside_the_input_folder_are_left_out(tmp_path):
+    src = tmp_path / "data"
+    write_bvh(src / "take.bvh", 3)
+    write_bvh(src / "renders" / "copied.bvh", 3)  # in the output folder: not a capture of this dataset
+    result = run(src, src / "renders")
+    assert statuses(result) == {"take.bvh": "rendered"}
+    assert sorted(tree(src / "renders")) == ["copied.bvh", "take.mp4"]
+
+
+def test_collisions_are_failed_over_the_whole_dataset_and_never_rendered(tmp_path):
+    """``x.bvh`` and ``x.BVH`` both make ``x.mp4``: each is a failed record naming the other, in
+    an unsharded run and in each shard, though they fall in different shards."""
+    src, out = tmp_path / "in", tmp_path / "out"
+    for name in ["x.bvh", "x.BVH", "y.bvh"]:
+        write_bvh(src / name, 3)
+    assert dataset.in_shard("x.bvh", 0, 2) != dataset.in_shard("x.BVH", 0, 2)  # in different shards
+    result = run(src, out, pattern="*")
+    assert statuses(result) == {"x.BVH": "failed", "x.bvh": "failed", "y.bvh": "rendered"}
+    assert str(src / "x.BVH") in result["x.bvh"]["error"] and str(src / "x.bvh") in result["x.BVH"]["error"]
+    for k in (0, 1):
+        shard = run(src, out, pattern="*", shard=(k, 2))
+        assert {name: s for name, s in statuses(shard).items() if name.startswith("x.")} == \
+            {name: "failed" for name in ["x.bvh", "x.BVH"] if dataset.in_shard(name, k, 2)}
+    assert sorted(tree(out)) == ["y.mp4"]
+
+
+def test_an_output_that_would_replace_an_input_is_refused(tmp_path):
+    """Rendering into the input folder with ``--glob '**/*'``: ``a.bvh``'s frames would replace
+    ``a/00000.png``, which is one of the inputs."""
+    src = tmp_path / "data"
+    write_bvh(src / "a.bvh", 3)
+    (src / "a").mkdir()
+    (src / "a" / "00000.png").write_bytes(b"an input")
+    result = run(src, src, pattern="**/*", fmt="png")
+    assert result["a.bvh"]["status"] == "failed" and "would replace the input" in result["a.bvh"]["error"]
+    assert str(src / "a" / "00000.png") in result["a.bvh"]["error"]
+    assert (src / "a" / "00000.png").read_bytes() == b"an input"
+    assert sorted(tree(src)) == ["a.bvh", "a/00000.png"]  # a/00000.png's own failed render left nothing
+
+
+@pytest.mark.parametrize("fmt", ["mp4", "png"])
+def test_a_failing_re_render_never_removes_the_old_output(tmp_path, fmt):
+    src, out = tmp_path / "in", tmp_path / "out"
+    take = write_bvh(src / "take.bvh", 4)
+    assert statuses(run(src, out, fmt=fmt)) == {"take.bvh": "rendered"}
+    before = {name: (out / name).read_bytes() for name in tree(out)}
+    take.write_text(BROKEN)
+    later = max(tree(out).values()) + 10**9
+    os.utime(take, ns=(later, later))  # edited after the render: due again even with skip_existing
+    result = run(src, out, fmt=fmt, skip_existing=True)
+    assert result["take.bvh"]["status"] == "failed" and ":4:" in result["take.bvh"]["error"]
+    assert {name: (out / name).read_bytes() for name in tree(out)} == before
+
+
+def test_a_name_that_is_not_utf8_renders_in_its_shard(tmp_path):
+    """Sharding hashes the name's own bytes (it once crashed encoding them as UTF-8); where
+    each of these names falls is pinned."""
+    src, out = tmp_path / "in", tmp_path / "out"
+    for name in [f"{LATIN1}.bvh", "walks/run.bvh", "d.bvh"]:
+        write_bvh(src / name, 3)
+    shard0, shard1 = run(src, out, shard="0/2"), run(src, out, shard=(1, 2))
+    assert statuses(shard0) == {"d.bvh": "rendered"}
+    assert statuses(shard1) == {f"{LATIN1}.bvh": "rendered", "walks/run.bvh": "rendered"}
+    assert (out / f"{LATIN1}.mp4").is_file()
+    assert os.fsencode(f"{LATIN1}.mp4") in os.listdir(os.fsencode(out))
+
+
+def test_dead_runs_leftovers_are_swept_and_no_one_elses(tmp_path):
+    """A temporary of a process that has ended goes, even where the file is skipped as up to
+    date; this live process's, and another host's (sixteen shards may share the output
+    folder), stay."""
+    src, out = tmp_path / "in", tmp_path / "out"
+    write_bvh(src / "take.bvh", 3)
+    assert statuses(run(src, out)) == {"take.bvh": "rendered"}
+    make = "import sys; from bvhrender import files; p = files.temp_path(sys.argv[1], '.mp4'); p.touch(); print(p)"
+    dead = Path(subprocess.run([sys.executable, "-c", make, str(out / "take.mp4")], capture_output=True, text=True,
+                               check=True).stdout.strip())
+    live = files.temp_path(out / "take.mp4", ".mp4")
+    live.touch()
+    host = dead.name.split(".bvhrender-tmp.")[1].split(".")[0]
+    foreign = dead.with_name(dead.name.replace(host, "0" * 8 if host != "0" * 8 else "1" * 8))
+    foreign.touch()
+    assert dead.is_file()
+    assert statuses(run(src, out, skip_existing=True)) == {"take.bvh": "skipped"}
+    assert not dead.exists() and live.is_file() and foreign.is_file()
+    live.unlink()
+
+
+# -- the behaviours kept -------------------------------------------------------------------------------
+def test_bad_files_are_reported_and_the_rest_rendered(tmp_path):
+    src, out = tmp_path / "in", tmp_path / "out"
+    good = dataset_of(src, 3)
+    (src / "s1" / "broken.bvh").write_text(BROKEN)
+    write_bvh(src / "empty.bvh", rows=[])
+    write_bvh(src / "50%.bvh", 3)  # no video may have a '%' in its name: failed in the plan, alone
+    settled: list[Record] = []
+    planned: list[int] = []
+    summary = batch.run(src, out, SMALL, jobs=2, report=tmp_path / "run.json", on_record=settled.append,
+                        on_plan=planned.append)
+    assert (summary.rendered, summary.failed, summary.skipped) == (3, 3, 0)
+    assert planned == [6] and len(settled) == 6
+    assert summary.frames == sum(frames_of(p) for p in good)
+    by_name = {Path(r["input"]).name: r for r in json.loads((tmp_path / "run.json").read_text())["files"]}
+    assert by_name["broken.bvh"]["error"].startswith(f"{src / 's1' / 'broken.bvh'}:4:")  # file:line: reason
+    assert "no frames" in by_name["empty.bvh"]["error"]
+    assert "pattern" in by_name["50%.bvh"]["error"] and by_name["50%.bvh"]["output"] is None
+    for p in good:
+        assert by_name[p.name]["status"] == "rendered" and by_name[p.name]["frames"] == frames_of(p)
+    assert sorted(tree(out)) == sorted(p.relative_to(src).with_suffix(".mp4").as_posix() for p in good)
+    assert empty_folders(out) == []
+
+
+@pytest.mark.parametrize("fmt", ["mp4", "png"])
+def test_skip_existing_renders_only_what_is_new_or_edited(tmp_path, fmt):
+    src, out = tmp_path / "in", tmp_path / "out"
+    a, b = dataset_of(src, 2)
+    assert set(statuses(run(src, out, fmt=fmt, jobs=2)).values()) == {"rendered"}
+    before = tree(out)
+    edited = max(before.values()) + 10**9  # as if saved a second after the renders
     os.utime(a, ns=(edited, edited))
-    result = bvhrender("batch", str(src), "-o", str(out), "--skip-existing", "--jobs", "1", *SIZE)
-    assert "rendered 1, skipped 1, failed 0" in result.stderr
-    after = outputs(out)
-    changed = {k for k in after if after[k] != before[k]}
-    assert changed == {a.relative_to(src).with_suffix(".mp4").as_posix()}
+    result = run(src, out, fmt=fmt, skip_existing=True)
+    assert statuses(result) == {a.relative_to(src).as_posix(): "rendered", b.relative_to(src).as_posix(): "skipped"}
+    after = tree(out)
+    changed = {Path(k).parent.as_posix() if fmt == "png" else k for k in after if after[k] != before.get(k)}
+    assert changed == {a.relative_to(src).with_suffix(".mp4" if fmt == "mp4" else "").as_posix()}
 
 
-def test_ctrl_c_leaves_only_complete_outputs(tmp_path):
-    """SIGINT to the whole process group, as a terminal sends it, mid-run: exit 130, no
-    temporary files; a resumed run finishes the rest without touching what was done."""
+def test_odd_sizes_are_fine_for_png(tmp_path):
     src, out = tmp_path / "in", tmp_path / "out"
-    files = dataset(src, 8, frames=120)
-    proc = subprocess.Popen([sys.executable, "-m", "bvhrender", "batch", str(src), "-o", str(out), "--jobs", "2",
-                             *SIZE],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not any(p.suffix == ".mp4" and not p.name.startswith(".")
-                                                  for p in out.rglob("*")):
-        time.sleep(0.01)
-    os.killpg(proc.pid, signal.SIGINT)
-    _, stderr = proc.communicate(timeout=30)
-    assert proc.returncode == 130, stderr
-    done = outputs(out)
-    assert 0 < len(done) < len(files), "interrupt came too late to test anything"
-    assert all(not Path(name).name.startswith(".") for name in done), done  # no temporaries
-    assert all(Path(name).suffix == ".mp4" for name in done)
-    resumed = bvhrender("batch", str(src), "-o", str(out), "--skip-existing", "--jobs", "2", *SIZE)
-    assert f"rendered {len(files) - len(done)}, skipped {len(done)}, failed 0" in resumed.stderr
-    after = outputs(out)
-    assert {k: after[k] for k in done} == done
-    assert len(after) == len(files)
+    write_bvh(src / "take.bvh", 2)
+    assert statuses(run(src, out, fmt="png", options=RenderOptions(width=33, height=21))) == {"take.bvh": "rendered"}
+    assert sorted(tree(out)) == ["take/00000.png", "take/00001.png"]
 
 
-@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="finds the worker through Linux's /proc")
-def test_a_worker_that_dies_fails_only_its_file(tmp_path):
-    """SIGKILL the worker while it renders the longest file: that file is reported failed, a
-    fresh worker renders the others."""
+def test_a_renderer_that_cannot_start_fails_the_run_in_one_line(tmp_path, monkeypatch):
+    src, out = tmp_path / "in", tmp_path / "out"
+    dataset_of(src, 2)
+    monkeypatch.setenv("BVHRENDER_DEVICE", "99")  # the workers inherit it: there is no such EGL device
+    with pytest.raises(RenderError) as error:
+        batch.run(src, out, SMALL, jobs=2)
+    assert "99" in str(error.value) and "\n" not in str(error.value)
+    assert not out.exists()
+
+
+# -- processes: signals, killed workers, a killed parent ---------------------------------------------
+DRIVER = """
+import json, sys
+from bvhrender import batch
+from bvhrender.options import RenderOptions
+
+def say(*words):
+    print(*words, flush=True)
+
+if __name__ == "__main__":
+    kwargs = json.loads(sys.argv[1])
+    try:
+        summary = batch.run(kwargs.pop("in"), kwargs.pop("out"), RenderOptions(width=96, height=72), **kwargs,
+                            on_frames=lambda n: say("frames", n), on_record=lambda r: say("record", r.status))
+    except KeyboardInterrupt:
+        sys.exit(130)
+    say("summary", summary.line())
+"""
+
+
+class Driver:
+    """``batch.run`` in a process of its own (and session, so a test can signal its group as a
+    terminal would), killed if it outlives the test's patience."""
+
+    def __init__(self, src: Path, out: Path, **kwargs):
+        args = json.dumps({"in": str(src), "out": str(out), **kwargs})
+        self.proc = subprocess.Popen([sys.executable, "-c", DRIVER, args], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True, start_new_session=True)
+        self.watchdog = threading.Timer(120, self.proc.kill)
+        self.watchdog.start()
+        self.rendered = 0
+
+    def wait_for(self, frames: int, rendered: int = 0) -> None:
+        """Read the driver's reports until it has told of ``frames`` frames after ``rendered``
+        files were rendered."""
+        counted = 0
+        for line in self.proc.stdout:
+            kind, value = line.split(maxsplit=1)
+            self.rendered += kind == "record" and value.strip() == "rendered"
+            if kind == "frames" and self.rendered >= rendered:
+                counted += int(value)
+                if counted >= frames:
+                    return
+        raise AssertionError(f"the run ended first: {self.proc.stderr.read()}")
+
+    def workers(self) -> list[int]:
+        """The driver's worker processes (Linux /proc)."""
+        found = []
+        for entry in Path("/proc").iterdir():
+            try:
+                parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+                if parent == self.proc.pid and b"spawn_main" in (entry / "cmdline").read_bytes():
+                    found.append(int(entry.name))
+            except (OSError, ValueError, IndexError):
+                continue
+        return found
+
+    def finish(self) -> tuple[int, str, str]:
+        stdout, stderr = self.proc.communicate()
+        self.watchdog.cancel()
+        return self.proc.returncode, stdout, stderr
+
+
+def assert_complete(out: Path, src: Path) -> None:
+    """Every video under ``out`` decodes to all of its capture's frames."""
+    for video in out.rglob("*.mp4"):
+        _, frames = decode(video)
+        assert len(frames) == frames_of(src / video.relative_to(out).with_suffix(".bvh")), video
+
+
+linux_only = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="finds processes through /proc")
+
+
+@linux_only
+@pytest.mark.parametrize("fmt, rendered_before", [("mp4", True), ("png", True), ("png", False)])
+def test_a_killed_worker_fails_only_its_file_and_leaves_no_temporary(tmp_path, fmt, rendered_before):
+    """SIGKILL (the OOM killer's) to the worker mid-render of the longest file: that file is
+    failed, its temporaries are swept, its last good render is kept, a fresh worker renders
+    the others."""
     src, out = tmp_path / "in", tmp_path / "out"
     write_bvh(src / "big.bvh", 3000)
-    small = dataset(src, 2)
-    report = tmp_path / "run.json"
-    proc = subprocess.Popen([sys.executable, "-m", "bvhrender", "batch", str(src), "-o", str(out), "--jobs", "1",
-                             "--report", str(report), *SIZE], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 60
-    while not list(out.glob(".big.mp4.tmp-*")) and time.monotonic() < deadline:  # the encoder has started
-        time.sleep(0.01)
-    children = Path(f"/proc/{proc.pid}/task/{proc.pid}/children").read_text().split()
-    workers = [pid for pid in children if b"spawn_main" in Path(f"/proc/{pid}/cmdline").read_bytes()]
-    assert len(workers) == 1
-    os.kill(int(workers[0]), signal.SIGKILL)
-    _, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 1, stderr
-    records = {Path(r["input"]).name: r for r in json.loads(report.read_text())["files"]}
-    assert records["big.bvh"]["status"] == "failed" and "worker process died" in records["big.bvh"]["error"]
+    small = dataset_of(src, 2)
+    old = out / ("big.mp4" if fmt == "mp4" else "big/00000.png")
+    if rendered_before:
+        old.parent.mkdir(parents=True)
+        old.write_bytes(b"the last good render")
+    driver = Driver(src, out, jobs=1, fmt=fmt, report=str(tmp_path / "run.json"))
+    driver.wait_for(frames=20)
+    (worker,) = driver.workers()
+    os.kill(worker, signal.SIGINT)  # Ctrl-C is the parent's: alone, it changes nothing
+    driver.wait_for(frames=20)
+    assert driver.workers() == [worker]
+    os.kill(worker, signal.SIGKILL)
+    status, stdout, stderr = driver.finish()
+    assert status == 0 and "Traceback" not in stderr, stderr
+    records = {Path(r["input"]).name: r for r in json.loads((tmp_path / "run.json").read_text())["files"]}
+    assert records["big.bvh"]["status"] == "failed"
+    assert "worker process died (killed by SIGKILL)" in records["big.bvh"]["error"]
     assert all(records[p.name]["status"] == "rendered" for p in small)
-    assert not (out / "big.mp4").exists()
+    assert temporaries(out) == [] and empty_folders(out) == []
+    assert [name for name in tree(out) if name.startswith("big")] == [old.relative_to(out).as_posix()] * rendered_before
+    assert not rendered_before or old.read_bytes() == b"the last good render"
+    assert rendered_before or not (out / "big").exists()  # the sequence folder the run made is gone again
 
 
-# -- folders, usage errors, the report --------------------------------------------------------------
-def empty_folders(root: Path) -> list[str]:
-    return sorted(d.relative_to(root).as_posix() for d in root.rglob("*") if d.is_dir() and not any(d.iterdir()))
-
-
-@pytest.mark.parametrize("fmt", ["png", "mp4"])
-def test_failed_files_leave_no_empty_folders(tmp_path, fmt):
+@linux_only
+def test_a_killed_parent_leaves_workers_that_stop_quietly(tmp_path):
+    """The parent SIGKILLed mid-run: each worker notices at its next report, stops its render
+    (removing its temporaries) and exits with no traceback."""
     src, out = tmp_path / "in", tmp_path / "out"
-    write_bvh(src / "ok" / "good.bvh", 4)
-    (src / "a").mkdir(parents=True)
-    (src / "a" / "bad.bvh").write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n")
-    write_bvh(src / "zero.bvh", rows=[])
-    result = bvhrender("batch", str(src), "-o", str(out), "--format", fmt, "--jobs", "2", *SIZE)
-    assert result.returncode == 1, result.stderr
-    assert "rendered 1, skipped 0, failed 2" in result.stderr
-    assert empty_folders(out) == []
-    assert sorted(p.name for p in out.iterdir()) == ["ok"]
+    dataset_of(src, 4, frames=600)
+    driver = Driver(src, out, jobs=2)
+    driver.wait_for(frames=20)
+    workers = driver.workers()
+    assert len(workers) == 2
+    os.kill(driver.proc.pid, signal.SIGKILL)
+    _, _, stderr = driver.finish()  # stderr ends once the workers, which share it, have exited
+    assert stderr == "", stderr
+    assert all(not Path(f"/proc/{pid}").exists() or b"spawn_main" not in Path(f"/proc/{pid}/cmdline").read_bytes()
+               for pid in workers)
+    assert temporaries(out) == []
+    assert_complete(out, src)
 
 
-def test_a_failed_render_removes_the_folder_batch_made(tmp_path, monkeypatch):
-    clip = write_bvh(tmp_path / "take.bvh", 4)
-    out = tmp_path / "out" / "deep" / "take.mp4"
-    (tmp_path / "out").mkdir()
+@pytest.mark.parametrize("how", ["SIGTERM to the process", "SIGINT to the group"])
+def test_a_stop_signal_leaves_only_complete_outputs(tmp_path, how):
+    """A scheduler's SIGTERM, or Ctrl-C (SIGINT to the whole process group, workers included),
+    after a file is done and more frames are: exit 130, no traceback, no temporary, every output
+    complete; a resumed run renders the rest without touching what was done."""
+    src, out = tmp_path / "in", tmp_path / "out"
+    captures = dataset_of(src, 4, frames=300)
+    driver = Driver(src, out, jobs=2)
+    driver.wait_for(frames=10, rendered=1)
+    if how.startswith("SIGTERM"):
+        os.kill(driver.proc.pid, signal.SIGTERM)
+    else:
+        os.killpg(driver.proc.pid, signal.SIGINT)
+    status, _, stderr = driver.finish()
+    assert status == 130 and "Traceback" not in stderr, stderr
+    done = tree(out)
+    assert 0 < len(done) < len(captures), done
+    assert temporaries(out) == [] and empty_folders(out) == []
+    assert_complete(out, src)
+    resumed = run(src, out, skip_existing=True, jobs=2)
+    assert sorted(statuses(resumed).values()) == sorted(["skipped"] * len(done) + ["rendered"] * (4 - len(done)))
+    after = tree(out)
+    assert {k: after[k] for k in done} == done and len(after) == len(captures)
 
-    def broken(*args, **kwargs):
-        assert out.parent.is_dir()  # made before rendering
-        raise batch.OutputError("ffmpeg said no")
 
-    monkeypatch.setattr(batch, "render", broken)
-    record = batch._render_job(Job(str(clip), str(out)), batch.RenderOptions(), "auto", None, None)
-    assert record.status == "failed" and "ffmpeg said no" in record.error
-    assert [p.name for p in (tmp_path / "out").iterdir()] == []  # out/deep removed, out (not batch's) kept
-
-
-@pytest.mark.parametrize("args, option", [(["--shard", "2/2"], "--shard"), (["--shard", "x"], "--shard"),
-                                          (["--size", "161x120"], "--size")])
-def test_usage_errors_exit_2(tmp_path, args, option):
-    write_bvh(tmp_path / "in" / "take.bvh", 4)
-    result = bvhrender("batch", str(tmp_path / "in"), "-o", str(tmp_path / "out"), *args)
-    assert result.returncode == 2, result.stderr
-    errors = [line for line in result.stderr.splitlines() if line.startswith("Error:")]
-    assert len(errors) == 1 and f"'{option}'" in errors[0], result.stderr
-    assert "Traceback" not in result.stderr and not (tmp_path / "out").exists()
+# -- the command line ------------------------------------------------------------------------------
+def test_cli_batch_reports_failures_and_the_summary(tmp_path):
+    src, out = tmp_path / "in", tmp_path / "out"
+    write_bvh(src / "take.bvh", 3)
+    (src / "broken.bvh").write_text(BROKEN)
+    result = run_bvhrender("batch", src, "-o", out, "--size", "96x72", "--jobs", "1")
+    assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr
+    assert f"{src / 'broken.bvh'}:4:" in result.stderr and "rendered 1, skipped 0, failed 1" in result.stderr
+    assert sorted(tree(out)) == ["take.mp4"]
 
 
-def test_odd_size_is_fine_for_png(tmp_path):
+@pytest.mark.parametrize("args, flag", [(["--glob", "../*.bvh"], "--glob"), (["--shard", "2/2"], "--shard"),
+                                        (["--size", "97x72"], "--size")])
+def test_cli_batch_usage_errors_exit_2_naming_the_flag(tmp_path, args, flag):
     write_bvh(tmp_path / "in" / "take.bvh", 3)
-    result = bvhrender("batch", str(tmp_path / "in"), "-o", str(tmp_path / "out"), "--format", "png",
-                       "--size", "33x21")
-    assert result.returncode == 0, result.stderr
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="needs /proc, where nobody can create files")
-def test_unwritable_report_fails_before_any_work(tmp_path):
-    write_bvh(tmp_path / "in" / "take.bvh", 4)
-    result = bvhrender("batch", str(tmp_path / "in"), "-o", str(tmp_path / "out"),
-                       "--report", "/proc/bvhrender-run.json", *SIZE)
-    assert result.returncode == 1
-    assert "/proc" in result.stderr and "Traceback" not in result.stderr
+    result = run_bvhrender("batch", tmp_path / "in", "-o", tmp_path / "out", *args)
+    assert_one_line_error(result, flag, status=2)
     assert not (tmp_path / "out").exists()

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import os
-import threading
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from bvhrender import bvh
+from bvhrender import bvh, bvh_motion
 from bvhrender.bvh import parse, parse_file
 from bvhrender.errors import BVHError
 
@@ -103,7 +101,7 @@ def test_real_file_numbers_are_exactly_pythons_floats(path: Path, monkeypatch) -
     assert np.array_equal(frames.ravel(), [float(token) for token in motion.split()])
     # Tiny header reads and chunks: every boundary case of the streaming path, same result.
     monkeypatch.setattr(bvh, "_HEADER_BLOCK", 100)
-    monkeypatch.setattr(bvh, "_CHUNK", 997)
+    monkeypatch.setattr(bvh_motion, "_CHUNK", 997)
     assert same_parse(parse_file(path), parse(data))
 
 
@@ -231,13 +229,13 @@ def test_one_number_per_line_or_all_on_one() -> None:
 @pytest.mark.parametrize(
     "token",
     ["1e-007", "-9.23872e-007", ".0083333", "-5.35001e-15", "5.1072e-06", "0.016666666666666666",
-     "1.987846675914698e-16", "-0.0000", "+5", "5.", "1E+2", "-.5e-3", "123456789012345678901"],
+     "1.987846675914698e-16", "-0.0000", "+5", "5.", "1E+2", "-.5e-3", "123456789.0123456789012"],
 )
 def test_numbers_read_as_python_floats(token: str) -> None:
     _, frames, _ = parse(mini("1 2 3 4 5", f"{token} 2 3 4 5"))
     assert frames[0, 0] == float(token)
     assert str(frames[0, 0]) == str(float(token))  # the sign of -0.0 too
-    if float(positive := token.lstrip("-")) > 0:
+    if 1e-6 <= float(positive := token.lstrip("-")) <= 3600:  # others are refused: see ERRORS
         assert parse(mini("0.5", positive))[2] == float(positive)
 
 
@@ -358,10 +356,13 @@ ERRORS = [
     ("CHANNELS 2 Zrotation Xrotation", "CHANNELS 2 Zrotation\n", 9, "CHANNELS 2 lists 1"),
     ("Zrotation Xrotation", "Zrotation Zrotation", 9, "channel Zrotation listed twice"),
     ("CHANNELS 2 Z", "CHANNELS two Z", 9, "expected the number of channels after CHANNELS, got"),
+    ("CHANNELS 2 Z", f"CHANNELS {'9' * 5000} Z", 9, "CHANNELS 999999999999999999999999999999..."),
     (HEAD_OFFSET, "OFFSET 0 1\n    CHANNELS", 8, "expected 3 numbers after OFFSET, got 2"),
     (HEAD_OFFSET, "OFFSET 0 1 0 0\n    CHANNELS", 8, "expected 3 numbers after OFFSET, got 4"),
     (HEAD_OFFSET, "OFFSET\n 0 1 x\n    CHANNELS", 8, "expected 3 numbers after OFFSET, got 2"),
     (HEAD_OFFSET, "OFFSET 0 nan 0\n    CHANNELS", 8, "OFFSET values must be finite"),
+    (HEAD_OFFSET, "OFFSET 0 1e200 0\n    CHANNELS", 8, "1e+200 is out of range (BVH values must"),
+    (HEAD_OFFSET, "OFFSET 0 1\n -2e9\n    CHANNELS", 9, "-2000000000.0 is out of range"),
     ("    OFFSET 0 1 0\n    CHANNELS", "    CHANNELS", 8, "expected OFFSET, got 'CHANNELS'"),
     ("JOINT Head\n  {\n", "JOINT Head\n", 7, "expected '{' after JOINT 'Head', got 'OFFSET'"),
     ("  }\n}\n", "}\n", 15, "missing '}' to close ROOT 'Hips' from line 2"),
@@ -383,11 +384,19 @@ ERRORS = [
     ("Frames: 2", "Frames: -2", 17, "Frames must not be negative, got -2"),
     ("Frames: 2", "Frames: 2.5", 17, "expected a whole number after 'Frames:', got '2.5'"),
     ("Frames: 2", "Frames: 9999999999", 17, "Frames 9999999999 is more than any clip could have"),
+    ("Frames: 2", f"Frames: {'9' * 5000}", 17, "Frames 999999999999999999999999999999... is more"),
+    ("Frames: 2", f"Frames: -{'9' * 5000}", 17, "Frames must not be negative, got -99999999999999"),
     ("Frame Time: 0.5", "Frame Time: 0", 18, "Frame Time must be a positive number, got 0"),
     ("Frame Time: 0.5", "Frame Time: -0.1", 18, "Frame Time must be a positive number"),
     ("Frame Time: 0.5", "Frame Time: nan", 18, "Frame Time must be a positive number"),
     ("Frame Time: 0.5", "Frame Time: inf", 18, "Frame Time must be a positive number"),
     ("Frame Time: 0.5", "Frame Time: fast", 18, "a number after 'Frame Time:', got 'fast'"),
+    ("Frame Time: 0.5", "Frame Time: 5e-324", 18,
+     "Frame Time 5e-324 is out of range (1e-06 to 3600 s)"),
+    ("Frame Time: 0.5", "Frame Time: 1e300", 18,
+     "Frame Time 1e+300 is out of range (1e-06 to 3600 s)"),
+    ("Frame Time: 0.5", "Frame Time: 9.9e-7", 18, "Frame Time 9.9e-07 is out of range"),
+    ("Frame Time: 0.5", "Frame Time: 3600.5", 18, "Frame Time 3600.5 is out of range"),
     ("Frame Time: 0.5", "Frame Time: 0.5 1", 18, "unexpected '1' after Frame Time"),
     ("6 7 8 9 10", "6 7 8 9", 20, "frame 2 of 2 has 4 of 5 values"),
     ("6 7 8 9 10", "6\n7\n8\n", 22, "frame 2 of 2 has 3 of 5 values"),
@@ -405,7 +414,14 @@ ERRORS = [
     ("6 7 8 9 10", "6 7 8 1e999 10", 20, "'1e999' is not a finite number"),
     ("6 7 8 9 10", "6 7 8 nan x", 20, "'nan' is not a finite number"),
     ("6 7 8 9 10", "6 7 8\x009 10", 20, "not a BVH text file"),
+    ("6 7 8 9 10", "6 7 1e200 9 10", 20,
+     "1e+200 is out of range (BVH values must be within ±1e9)"),
+    ("6 7 8 9 10", "6 7 8 9 -1e308", 20, "-1e+308 is out of range"),
+    ("6 7 8 9 10", "6 7 8 9 1000000000.5", 20, "1000000000.5 is out of range"),
+    ("6 7 8 9 10", "6 7 1e200 9 x", 20, "1e+200 is out of range"),  # the first bad value wins
+    ("6 7 8 9 10", "6 7 1e999 9 x", 20, "'1e999' is not a finite number"),
 ]
+MOTION_ERRORS = [error for error in ERRORS if error[0] in ("6 7 8 9 10", "1 2 3 4 5\n6 7 8 9 10\n")]
 
 
 @pytest.mark.parametrize("eol", ["\n", "\r\n", "\r", "mixed"])
@@ -417,13 +433,13 @@ def test_error_names_line_and_problem(old: str, new: str, line: int, message: st
     assert str(error).startswith(f"clip.bvh:{line}: ")
 
 
-@pytest.mark.parametrize("old,new,line,message", ERRORS[-16:], ids=lambda v: repr(v)[:40])
+@pytest.mark.parametrize("old,new,line,message", MOTION_ERRORS, ids=lambda v: repr(v)[:40])
 def test_motion_errors_the_same_through_small_chunks(old, new, line, message, tmp_path,
                                                      monkeypatch) -> None:
     path = tmp_path / "clip.bvh"
     path.write_text(mini(old, new), newline="")
     for chunk in (1, 2, 3, 5, 64):
-        monkeypatch.setattr(bvh, "_CHUNK", chunk)
+        monkeypatch.setattr(bvh_motion, "_CHUNK", chunk)
         with pytest.raises(BVHError) as caught:
             parse_file(path)
         assert caught.value.line == line and message in caught.value.reason
@@ -450,7 +466,7 @@ def test_empty_file(data: str | bytes) -> None:
 @pytest.mark.parametrize(
     ("data", "line"),
     [(bytes(range(256)), 1), (b"\x00" * 8, 1), (b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", 2),
-     ("HIERARCHY\nROOT a\x00".encode(), 2), ("HIERARCHY".encode("utf-16"), 1)],
+     (b"HIERARCHY\nROOT a\x00", 2), ("HIERARCHY".encode("utf-16"), 1)],
 )
 def test_binary_file(data: bytes, line: int) -> None:
     error = error_of(data)
@@ -480,24 +496,19 @@ def test_missing_file_and_directory(tmp_path: Path) -> None:
         assert caught.value.reason.startswith("cannot read the file")
 
 
-@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="needs named pipes")
-def test_parse_file_reads_a_pipe(tmp_path: Path) -> None:
-    fifo = tmp_path / "pipe.bvh"
-    os.mkfifo(fifo)
-    writer = threading.Thread(target=fifo.write_text, args=(MINI,))
-    writer.start()
-    result = parse_file(fifo)
-    writer.join()
-    assert same_parse(result, parse(MINI))
+def test_frame_time_and_value_limits_are_accepted() -> None:
+    for seconds in ("1e-6", "3600"):
+        assert parse(mini("0.5", seconds))[2] == float(seconds)
+    text = mini("1 2 3 4 5", "1e9 -1e9 3 4 5").replace(HEAD_OFFSET, "OFFSET 0 -1e9 0\n    CHANNELS")
+    skeleton, frames, _ = parse(text)
+    assert frames[0, :2].tolist() == [1e9, -1e9] and skeleton.offsets[1, 1] == -1e9
 
 
-def test_long_header_read_in_growing_blocks(monkeypatch) -> None:
-    joints = "".join(f"JOINT j{i} {{ OFFSET 0 0 1 CHANNELS 1 Xrotation }}\r\n" for i in range(300))
-    text = f"HIERARCHY\r\nROOT r {{\r\nOFFSET 0 0 0\r\n{joints}}}\r\n"
-    text += "MOTION\r\nFrames: 2\r\nFrame Time: 1\r\n"
-    text += " ".join(["1.5"] * 600) + "\r\n"
-    expected = parse(text)
-    monkeypatch.setattr(bvh, "_HEADER_BLOCK", 7)
-    monkeypatch.setattr(bvh, "_CHUNK", 11)
-    assert same_parse(parse(text), expected)
-    assert expected[1].shape == (2, 300)
+def test_a_file_that_grew_after_its_size_was_taken_still_parses(tmp_path: Path) -> None:
+    """parse_file takes the size from fstat; a file still being written holds more by the time
+    its numbers are read, so the size may bound the first allocation but not the result."""
+    path = tmp_path / "growing.bvh"
+    path.write_text(MINI)
+    for size in (len(MINI) - 12, 10):  # before the last frame was written; mid-header
+        with open(path, "rb") as file:
+            assert same_parse(bvh._read(file, size, str(path)), parse(MINI))

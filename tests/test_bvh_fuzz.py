@@ -3,6 +3,7 @@ its result does not depend on how the file is cut into chunks; numbers and lines
 
 from __future__ import annotations
 
+import io
 import re
 from contextlib import contextmanager
 from pathlib import Path
@@ -12,7 +13,7 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from bvhrender import bvh
+from bvhrender import bvh, bvh_motion
 from bvhrender.errors import BVHError
 
 SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "bvh"
@@ -72,11 +73,11 @@ WORDS = ["HIERARCHY", "ROOT", "JOINT", "End", "Site", "End Site", "OFFSET", "CHA
          "Xposition", "Yrotation", "Zrotation", "x", ":", "\t", "\n", "\r\n", "\r", " ", "\x00"]
 
 
-def outcome(data: str | bytes) -> tuple:
+def outcome(data: str | bytes, parse=bvh.parse) -> tuple:
     """What parse does with data: the arrays it returns, or the message it raises. Any other
     exception fails the test."""
     try:
-        skeleton, frames, frame_time = bvh.parse(data, "fuzz.bvh")
+        skeleton, frames, frame_time = parse(data, "fuzz.bvh")
     except BVHError as error:
         return ("error", str(error))
     assert frames.shape == (frames.shape[0], skeleton.num_channels)
@@ -90,7 +91,7 @@ def outcome(data: str | bytes) -> tuple:
 
 @contextmanager
 def small_reads(chunk: int, header_block: int | None = None):
-    with mock.patch.object(bvh, "_CHUNK", chunk):
+    with mock.patch.object(bvh_motion, "_CHUNK", chunk):
         if header_block is None:
             yield
         else:
@@ -165,7 +166,26 @@ def test_header_read_in_small_blocks_gives_the_same_outcome(text: str, chunk: in
         assert outcome(text) == expected
 
 
-NUMBER = st.floats(allow_nan=False, allow_infinity=False, width=64)
+def parse_stream(text: str, source: str):
+    """Parse as a pipe is parsed: through the same blocks, with the size unknown."""
+    return bvh._read(io.BytesIO(text.encode("utf-8", "surrogatepass")), None, source)
+
+
+@FUZZ
+@given(mutated(), st.integers(1, 40), st.integers(1, 200))
+def test_a_stream_gives_the_file_outcome_or_stops_at_extra_values(text: str, chunk: int,
+                                                                  block: int) -> None:
+    """Without a size, reading stops at the first chunk with values too many (it may never end):
+    anything else comes out as it does from a file."""
+    assume(not re.search(r"[\x00-\x08\x0e-\x1f]", text))  # a binary check looks at the first block
+    expected = outcome(text)
+    with small_reads(chunk, block):
+        got = outcome(text, parse_stream)
+    stopped = got[0] == "error" and "MOTION has at least" in got[1] and expected[0] == "error"
+    assert got == expected or stopped
+
+
+NUMBER = st.floats(-1e9, 1e9, width=64)  # BVH values beyond ±1e9 are refused
 FORMATS = [repr, "{:.6f}".format, "{:.5e}".format, "{:g}".format, "{:.17g}".format,
            lambda v: re.sub(r"e([+-])(\d\d)$", r"e\g<1>0\2", f"{v:.5e}")]  # Windows e-007
 
@@ -195,7 +215,7 @@ def test_error_lines_are_exact_for_any_line_ends(data) -> None:
     first_value = text.index("Frame Time")
     candidates = [m for m in tokens if m.start() > first_value + 20]
     target = data.draw(st.sampled_from(candidates))
-    bad = data.draw(st.sampled_from(["x", "nan", "1..2", "-inf", "\x00"]))
+    bad = data.draw(st.sampled_from(["x", "nan", "1..2", "-inf", "\x00", "1e200", "-2e9"]))
     text = text[: target.start()] + bad + text[target.end() :]
     expected_line = 1 + len(re.findall(r"\r\n|\r|\n", text[: target.start()]))
     with small_reads(data.draw(st.integers(1, 50))):

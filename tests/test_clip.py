@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 import bvhrender
-from bvhrender.errors import RenderError
-from conftest import shared_params
+from bvhrender.errors import BVHRenderError, OptionError
+
+from conftest import WALK, shared_params
 
 SPIN = """HIERARCHY
 ROOT root
@@ -46,13 +47,16 @@ def test_slicing_and_selection_keep_frames_and_time():
 
 @pytest.mark.parametrize("start", [3, "3", "2.0s", 1.6])
 def test_start_past_the_end_is_a_clear_error(start):
-    with pytest.raises(RenderError, match="past the end"):
+    with pytest.raises(OptionError, match="past the end") as info:
         bvhrender.loads(SPIN).select(start)
+    assert info.value.field == "start"
 
 
-def test_bad_time_spec():
-    with pytest.raises(RenderError, match="neither a frame number nor seconds"):
-        bvhrender.loads(SPIN).select("soon")
+@pytest.mark.parametrize("start", ["soon", "-1", float("nan"), "infs", True, [3]])
+def test_bad_time_spec(start):
+    with pytest.raises(OptionError) as info:
+        bvhrender.loads(SPIN).select(start, "2")
+    assert info.value.field == "start" and "\n" not in str(info.value)
 
 
 def test_resample_slerps_the_short_way_round():
@@ -72,13 +76,39 @@ def test_resample_to_the_same_rate_changes_nothing():
     np.testing.assert_array_equal(clip.resample(2.0).frames, clip.frames)
 
 
+def test_resample_matches_its_definition_on_a_real_capture():
+    """Positions linear, three-axis rotations slerped: every joint of an upsampled walk lies
+    between its poses at the neighbouring frames, and lands on them at the original times."""
+    clip = bvhrender.load(WALK)
+    fine = clip.resample(clip.fps * 3)
+    assert len(fine) == 3 * (len(clip) - 1) + 1
+    np.testing.assert_allclose(fine.world_positions()[::3], clip.world_positions(), atol=1e-6 * 200)
+    mid = fine.world_positions(slice(1, None, 3))[:5]
+    before, after = clip.world_positions(slice(0, 5)), clip.world_positions(slice(1, 6))
+    step = np.linalg.norm(after - before, axis=2)
+    assert (np.linalg.norm(mid - before, axis=2) <= step + 1e-6).all()
+
+
+@pytest.mark.parametrize("fps", [0, -1, float("inf"), float("nan"), "30", 1e9])
+def test_resample_refuses_rates_that_cannot_be_held(fps):
+    with pytest.raises(OptionError) as info:
+        bvhrender.loads(SPIN).resample(fps)
+    assert info.value.field == "fps"
+
+
+def test_resample_refuses_an_absurd_count_up_front():
+    """1e9 fps over a capture would be billions of frames: refused before anything is allocated."""
+    with pytest.raises(OptionError, match="fps"):
+        bvhrender.load(WALK).resample(1000.0 * 1000)
+
+
 def test_bounds_and_up_axis():
     clip = bvhrender.loads(SPIN)
     lo, hi = clip.bounds()
     pos = clip.world_positions()
     np.testing.assert_allclose(lo, pos.min(axis=(0, 1)))
     np.testing.assert_allclose(hi, pos.max(axis=(0, 1)))
-    assert clip.up_axis() in ("y", "z")
+    assert clip.up_axis() == "y"  # the arm swings about Z in the X-Y plane: X is longest, then Y
 
 
 @pytest.mark.parametrize("path", shared_params())
@@ -89,8 +119,30 @@ def test_up_axis_of_real_captures(path):
 
 
 def test_a_skeleton_without_channels_is_one_pose_however_many_frames():
-    text = "HIERARCHY\nROOT a\n{\n OFFSET 1 2 3\n CHANNELS 0\n End Site\n {\n  OFFSET 0 5 0\n }\n}\nMOTION\nFrames: 2000000000\nFrame Time: 0.04\n"
+    text = ("HIERARCHY\nROOT a\n{\n OFFSET 1 2 3\n CHANNELS 0\n End Site\n {\n  OFFSET 0 5 0\n }\n}\n"
+            "MOTION\nFrames: 2000000000\nFrame Time: 0.04\n")
     clip = bvhrender.loads(text)
     assert len(clip) == 2_000_000_000
     np.testing.assert_allclose(clip.bounds(), [[1, 2, 3], [1, 7, 3]])  # at once, not frame by frame
     assert clip.up_axis() == "y"
+
+
+@pytest.mark.parametrize("call", [
+    lambda: bvhrender.load(WALK, positions="xx"),
+    lambda: bvhrender.load(WALK, postions="add"),
+    lambda: bvhrender.load(WALK.read_bytes()),
+    lambda: bvhrender.loads(SPIN)[3],
+    lambda: bvhrender.loads(SPIN)[::-1],
+    lambda: bvhrender.loads(12),
+])
+def test_api_misuse_is_a_bvhrender_error(call):
+    """The README's promise: every error the library raises on purpose is a BVHRenderError."""
+    with pytest.raises(BVHRenderError) as info:
+        call()
+    assert "\n" not in str(info.value)
+
+
+def test_load_of_bytes_says_to_use_loads():
+    with pytest.raises(OptionError, match="loads"):
+        bvhrender.load(SPIN.encode())
+    assert len(bvhrender.loads(SPIN.encode())) == 3

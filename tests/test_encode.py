@@ -3,18 +3,20 @@
 from __future__ import annotations
 
 import os
-import signal
 
 import imageio.v3 as iio
 import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from bvhrender.encode import (YUV_MATRIX, YUV_OFFSET, _interrupts_held, check_writable, is_sequence,
-                              open_sink, output_kind, rgb_to_yuv420p)
-from bvhrender.errors import OutputError
+from bvhrender import yuv
+from bvhrender.encode import Output, open_sink
+from bvhrender.errors import OptionError, OutputError
+
+from conftest import decode
 
 W, H = 64, 48
+rgb_to_yuv420p = yuv.from_rgb
 
 
 def solid(color, channels=3) -> np.ndarray:
@@ -23,16 +25,23 @@ def solid(color, channels=3) -> np.ndarray:
     return frame
 
 
-def decode(path) -> tuple[dict, list[np.ndarray]]:
-    """The first-frame metadata and every frame of a video, as (H, W, 3) arrays."""
-    reader = imageio_ffmpeg.read_frames(str(path))
-    meta = next(reader)
-    w, h = meta["size"]
-    return meta, [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in reader]
-
-
 def listing(folder) -> list[str]:
     return sorted(os.listdir(folder))
+
+
+def ffmpeg_of(sink) -> int:
+    """The pid of the sink's ffmpeg: this process's child running the bundled ffmpeg."""
+    exe = os.path.realpath(imageio_ffmpeg.get_ffmpeg_exe())
+    for pid in os.listdir("/proc"):
+        if pid.isdigit():
+            try:
+                with open(f"/proc/{pid}/stat") as f:
+                    ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+                if ppid == os.getpid() and os.path.realpath(f"/proc/{pid}/exe") == exe:
+                    return int(pid)
+            except OSError:
+                continue
+    raise AssertionError("no ffmpeg child found")
 
 
 # -- paths ------------------------------------------------------------------------------------
@@ -41,53 +50,58 @@ def listing(folder) -> list[str]:
     ("frames/%05d.png", "png"), ("f_%d.PNG", "png"),
 ])
 def test_output_kind(path, kind):
-    assert output_kind(path) == kind
+    assert Output.parse(path).kind == kind
 
 
-@pytest.mark.parametrize("path", ["clip.avi", "clip", "clip.mp4.part", "frames/%s.png"])
+@pytest.mark.parametrize("path", ["clip.avi", "clip", "clip.mp4.part", "frames/%s.png", "f%d.mp4", "%d_%d.png",
+                                  "fr%300d.png", "fr%99999999999d.png", "x" * 300 + ".mp4", "x" * 250 + "%05d.png"])
 def test_output_kind_rejects(path):
     with pytest.raises(OutputError) as e:
-        output_kind(path)
+        Output.parse(path)
     assert "\n" not in str(e.value)
 
 
 def test_unknown_extension_names_supported_ones():
     with pytest.raises(OutputError, match=r"\.mp4, \.gif or \.png"):
-        output_kind("clip.webm")
+        Output.parse("clip.webm")
 
 
-def test_is_sequence():
-    assert is_sequence("frames/%05d.png") and is_sequence("100%/f%d.png")  # only the name counts
-    assert not is_sequence("still.png") and not is_sequence("%d_%d.png")
+def test_sequences_and_the_frames_they_name():
+    assert Output.parse("frames/%05d.png").sequence and Output.parse("100%/f%d.png").sequence  # only the name
+    assert not Output.parse("still.png").sequence
+    seq = Output.parse("out/f_%03d.png")
+    assert [n for n in ("f_000.png", "f_999.png", "f_1000.png", "f_12.png", "f_0001.png", "f_abc.png", "g_000.png",
+                        "f_000.png.tmp", "f_-01.png", "f_\u0661\u0662\u0663.png") if seq.belongs(n)] == [
+        "f_000.png", "f_999.png", "f_1000.png"]
+    assert Output.parse("%d.png").belongs("0.png") and not Output.parse("%d.png").belongs("00.png")
 
 
 def test_check_writable(tmp_path):
-    check_writable(tmp_path / "ok.mp4")
+    Output.parse(tmp_path / "ok.mp4").check_writable()
     with pytest.raises(OutputError, match="does not exist"):
-        check_writable(tmp_path / "missing" / "clip.mp4")
+        Output.parse(tmp_path / "missing" / "clip.mp4").check_writable()
     (tmp_path / "file").write_text("")
     with pytest.raises(OutputError, match="does not exist"):
-        check_writable(tmp_path / "file" / "clip.mp4")
+        Output.parse(tmp_path / "file" / "clip.mp4").check_writable()
+    (tmp_path / "dir.mp4").mkdir()
     with pytest.raises(OutputError, match="is a folder"):
-        check_writable(tmp_path)
-    assert listing(tmp_path) == ["file"]  # the probe file is gone
+        Output.parse(tmp_path / "dir.mp4").check_writable()
+    assert listing(tmp_path) == ["dir.mp4", "file"]  # the probe file is gone
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc")
 def test_check_writable_refuses_readonly_folder():
     # /proc takes no new files even for root, unlike a chmod-ed folder.
     with pytest.raises(OutputError, match="cannot write"):
-        check_writable("/proc/clip.mp4")
+        Output.parse("/proc/clip.mp4").check_writable()
 
 
 def test_open_sink_rejects_bad_settings(tmp_path):
-    with pytest.raises(OutputError, match="even"):
+    with pytest.raises(OptionError, match="even"):
         open_sink(tmp_path / "odd.mp4", 63, 48, 30)
-    with pytest.raises(OutputError, match="preset"):
-        open_sink(tmp_path / "a.mp4", W, H, 30, preset="quick")
-    with pytest.raises(OutputError, match="takes"):
+    with pytest.raises(OptionError, match="takes"):
         open_sink(tmp_path / "a.gif", W, H, 30, input_format="yuv420p")
-    with pytest.raises(OutputError, match="positive"):
+    with pytest.raises(OptionError, match="positive"):
         open_sink(tmp_path / "a.mp4", W, H, 0)
     assert listing(tmp_path) == []
 
@@ -95,8 +109,8 @@ def test_open_sink_rejects_bad_settings(tmp_path):
 # -- MP4 ---------------------------------------------------------------------------------------
 def test_mp4_yuv420p_input_follows_the_documented_matrix(tmp_path):
     out = tmp_path / "clip.mp4"
-    yuv = np.array([110.0, 100.0, 170.0])
-    frame = np.repeat(yuv.astype(np.uint8), [W * H, W * H // 4, W * H // 4])  # Y, U, V planes
+    planes = np.array([110.0, 100.0, 170.0])
+    frame = np.repeat(planes.astype(np.uint8), [W * H, W * H // 4, W * H // 4])  # Y, U, V planes
     with open_sink(out, W, H, 25) as sink:
         assert sink.input_format == "yuv420p"
         for _ in range(10):
@@ -104,7 +118,7 @@ def test_mp4_yuv420p_input_follows_the_documented_matrix(tmp_path):
     assert sink.frames_written == 10
     meta, frames = decode(out)
     assert meta["fps"] == 25 and meta["size"] == (W, H) and len(frames) == 10
-    expected = np.linalg.solve(YUV_MATRIX, yuv - YUV_OFFSET)  # ~ (193, 91, 48)
+    expected = np.linalg.solve(yuv.MATRIX, planes - yuv.OFFSET)  # ~ (193, 91, 48)
     assert np.abs(frames[5].reshape(-1, 3).mean(axis=0) - expected).max() < 3
     assert listing(tmp_path) == ["clip.mp4"]
 
@@ -206,9 +220,9 @@ def test_write_copies_the_callers_buffer(tmp_path):
 
 def test_wrong_frame_shape(tmp_path):
     with open_sink(tmp_path / "clip.mp4", W, H, 30, input_format="rgb24") as sink:
-        with pytest.raises(ValueError, match="shape"):
+        with pytest.raises(OptionError, match="shape"):
             sink.write(np.zeros((H, W, 4), np.uint8))
-        with pytest.raises(ValueError, match="bytes"):
+        with pytest.raises(OptionError, match="bytes"):
             sink.write(b"\0" * 10)
         sink.write(solid((0, 0, 0)))
     assert imageio_ffmpeg.count_frames_and_secs(str(tmp_path / "clip.mp4"))[0] == 1
@@ -241,23 +255,13 @@ def test_failed_png_sequence_leaves_no_new_files(tmp_path, exc):
     assert (tmp_path / "f_000.png").read_bytes() == b"old frame"
 
 
-def test_a_second_ctrl_c_waits_until_clean_up_is_done():
-    finished = []
-    with pytest.raises(KeyboardInterrupt):
-        with _interrupts_held():
-            signal.raise_signal(signal.SIGINT)
-            finished.append(True)
-    assert finished
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
-
-
 def test_encoder_dying_mid_stream(tmp_path):
     target = tmp_path / "clip.mp4"
     target.write_bytes(b"old")
     with pytest.raises(OutputError, match="ffmpeg could not write") as e:
         with open_sink(target, W, H, 30) as sink:
             sink.write(rgb_to_yuv420p(solid((5, 5, 5))))
-            sink._proc.kill()  # as if ffmpeg crashed or was killed
+            os.kill(ffmpeg_of(sink), 9)  # as if ffmpeg crashed or was killed
             for _ in range(100):  # more than the pipe and the queue can hold
                 sink.write(bytes(W * H * 3 // 2))
     assert "\n" not in str(e.value)
@@ -281,7 +285,7 @@ def test_no_frames_is_an_error(tmp_path):
 
 def test_png_sequence_makes_its_folder_and_removes_it_on_failure(tmp_path):
     pattern = tmp_path / "a" / "b" / "%03d.png"
-    check_writable(pattern)  # a missing sequence folder is fine: the sink makes it
+    Output.parse(pattern).check_writable()  # a missing sequence folder is fine: the sink makes it
     frame = np.zeros((48, 64, 3), np.uint8)
     with open_sink(pattern, 64, 48, 24) as sink:
         sink.write(frame)

@@ -7,6 +7,7 @@ import pytest
 
 import bvhrender
 from bvhrender.kinematics import euler_to_matrix, matrix_to_euler
+
 from conftest import SHARED_BVH, shared_params
 
 

@@ -1,81 +1,60 @@
-"""Rendering end to end through real EGL (llvmpipe here) and the real ffmpeg, at small sizes.
+"""Rendering end to end through real EGL (llvmpipe here) and the real ffmpeg, at small sizes:
+``bvhrender.render`` and ``bvhrender.frames`` as users call them.
 
 Golden images live in fixtures/golden/; after a deliberate change to the look, rewrite them with
 ``BVHRENDER_UPDATE_GOLDEN=1 pytest tests/test_render.py -k golden`` and look at them.
 """
 
-import importlib
+import dataclasses
 import os
-from pathlib import Path
+import re
+import subprocess
 
 import imageio.v3 as iio
 import imageio_ffmpeg
 import numpy as np
 import pytest
 
-from bvhrender import encode, gl, imagediff
-from bvhrender.clip import load
-from bvhrender.errors import BVHRenderError, OutputError, RenderError
-from bvhrender.options import STYLES, RenderOptions
+import bvhrender
+from bvhrender import imagediff
+from bvhrender.errors import BVHRenderError, OptionError, OutputError, RenderError
+from bvhrender.options import STYLES, RenderOptions, parse_color
 
-# The module, not the package's ``render`` function of the same name.
-render = importlib.import_module("bvhrender.render")
+from conftest import GOLDEN, WALK, ZOMBIE, decode
 
-FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
-GOLDEN = FIXTURES / "golden"
-WALK = FIXTURES / "bvhtoolbox_walk01_sci_e007.bvh"  # 101 frames, 24 fps, Y up
-ZOMBIE = FIXTURES / "makehuman_zombie_walk_75j.bvh"  # 31 frames, 75 joints, Z up
-CHAIN = FIXTURES / "fairmotion_sinusoidal_4j_no_endsite.bvh"  # 120 frames, not a human
 W, H = 160, 120
 SMALL = RenderOptions(width=W, height=H)
 GOLDEN_OPTIONS = RenderOptions(width=320, height=240)  # big enough that a foot is more than a line
 GOLDEN_CASES = [(WALK, 50), (ZOMBIE, 20)]
 
 
-@pytest.fixture(scope="module")
-def renderer():
-    with gl.Renderer(W, H) as r:
-        yield r
+def draw(renderer, frame) -> np.ndarray:
+    renderer.draw(frame)
+    return renderer.rgb()
 
 
-@pytest.fixture(scope="module")
-def walk():
-    return load(WALK)
+def without_figures(frame, tiles=None):
+    """The frame with the figures of ``tiles`` (default all) left out: floor, grid and labels."""
+    keep = [dataclasses.replace(t, rows=t.rows[:0]) if tiles is None or i in tiles else t
+            for i, t in enumerate(frame.tiles)]
+    return dataclasses.replace(frame, tiles=tuple(keep))
 
 
-def _decode(path):
-    reader = imageio_ffmpeg.read_frames(str(path))
-    meta = next(reader)
-    w, h = meta["size"]
-    return meta, [np.frombuffer(f, np.uint8).reshape(h, w, 3) for f in reader]
-
-
-def _background(clip, options, renderer):
-    """The frame with the figure left out: the floor, grid and background only."""
-    sc = render._Scene(render._clips(clip, options), options)
-    _, tiles, _ = next(sc.frames(np.array([0])))
-    for t in tiles:
-        t.rows = t.rows[:0]
-        t.dirty = None
-    renderer.resize(options.width, options.height)
-    renderer.draw(tiles)
-    return renderer.rgb().astype(np.int16)
-
-
-def _figure_mask(frame, background, threshold=40):
-    return (np.abs(frame.astype(np.int16) - background).max(axis=2) > threshold)
+def figure_mask(image, background, threshold=40):
+    return np.abs(image.astype(np.int16) - background).max(axis=2) > threshold
 
 
 def test_mp4_is_what_was_asked_for(tmp_path, walk, renderer):
     out = tmp_path / "walk.mp4"
-    stats = render.render(walk, out, SMALL, renderer=renderer, progress=False)
-    meta, frames = _decode(out)
+    stats = bvhrender.render(walk, out, SMALL, renderer=renderer)
+    meta, frames = decode(out)
     assert stats.frames == len(frames) == round(walk.duration * walk.fps) == 101
     assert tuple(meta["size"]) == (W, H)
     assert meta["fps"] == pytest.approx(walk.fps, rel=1e-3)
-    bg = _background(walk, SMALL, renderer)
+    scene = bvhrender.prepare(walk, SMALL)
+    bg = draw(renderer, without_figures(scene.frame(0))).astype(np.int16)
     for f in frames:
-        m = _figure_mask(f, bg)
+        m = figure_mask(f, bg)
         assert m[4:-4, 4:-4].sum() > 20  # the skeleton is there...
         border = np.ones_like(m)
         border[3:-3, 3:-3] = False
@@ -83,26 +62,22 @@ def test_mp4_is_what_was_asked_for(tmp_path, walk, renderer):
     assert all(np.abs(a.astype(int) - b).mean() > 0.05 for a, b in zip(frames, frames[1:]))
 
 
+def test_progress_is_reported_frame_by_frame(tmp_path, walk, renderer):
+    calls = []
+    bvhrender.render(walk[:7], tmp_path / "a.mp4", SMALL, renderer=renderer, progress=lambda d, t: calls.append((d, t)))
+    assert calls == [(n, 7) for n in range(1, 8)]
+
+
 def test_cached_background_matches_a_full_redraw(walk, renderer):
     """Restoring only the touched rectangle must leave exactly the pixels a fresh frame has."""
-    seq = list(render.frames(walk, SMALL, renderer=renderer, label=True))
+    seq = list(bvhrender.frames(walk, SMALL, renderer=renderer, label=True))
     for k in (0, 37, 100):
-        alone = next(render.frames(walk, SMALL, indices=[k], renderer=renderer, label=True))
+        alone = next(bvhrender.frames(walk, SMALL, indices=[k], renderer=renderer, label=True))
         np.testing.assert_array_equal(seq[k], alone)
 
 
-def test_gpu_yuv_matches_the_reference_conversion(walk, renderer):
-    sc = render._Scene(render._clips(walk, SMALL), SMALL)
-    renderer.resize(W, H)
-    for _, tiles, labels in sc.frames(np.array([0, 10, 60])):
-        renderer.draw(tiles, labels)
-        yuv = renderer.yuv420p().astype(int)
-        ref = encode.rgb_to_yuv420p(renderer.rgba()).astype(int)
-        assert np.abs(yuv - ref).max() <= 1
-
-
 def test_each_style_draws_something_different(walk, renderer):
-    images = {s: next(render.frames(walk, SMALL, style=s, indices=[50], renderer=renderer)) for s in STYLES}
+    images = {s: next(bvhrender.frames(walk, SMALL, style=s, indices=[50], renderer=renderer)) for s in STYLES}
     for i, a in enumerate(STYLES):
         for b in STYLES[i + 1 :]:
             assert np.abs(images[a].astype(int) - images[b]).max(axis=2).astype(bool).sum() > 30, (a, b)
@@ -111,35 +86,33 @@ def test_each_style_draws_something_different(walk, renderer):
 @pytest.mark.parametrize("style", STYLES)
 @pytest.mark.parametrize("path, frame", GOLDEN_CASES, ids=["walk", "zombie"])
 def test_golden(path, frame, style, renderer):
-    image = next(render.frames(path, GOLDEN_OPTIONS, style=style, indices=[frame], renderer=renderer))
+    image = next(bvhrender.frames(path, GOLDEN_OPTIONS, style=style, indices=[frame], renderer=renderer))
     golden = GOLDEN / f"{path.stem}_{style.replace('+', '_')}_{frame}.png"
     if os.environ.get("BVHRENDER_UPDATE_GOLDEN"):
-        GOLDEN.mkdir(exist_ok=True)
         iio.imwrite(golden, image)
     c = imagediff.compare(iio.imread(golden), image)
     assert c.passed, f"score {c.score:.5f} for {golden.name}"
 
 
-def _moved_joint_frame(path, frame, joint, pixels, renderer):
-    """The golden frame with one joint's drawing shifted sideways on screen by ``pixels``."""
-    opts = GOLDEN_OPTIONS
-    sc = render._Scene(render._clips(path, opts), opts)
-    _, tiles, labels = next(sc.frames(np.array([frame])))
-    t = tiles[0]
-    cam = t.camera
+def _camera_step(cam, point, pixels, height):
+    """A world-space step that moves ``point`` sideways on screen by ``pixels``."""
     right = np.cross(cam.target - cam.eye, cam.up)
     right /= np.linalg.norm(right)
-    p = sc.clips[0].world_positions(np.array([frame]))[0, sc.clips[0].skeleton.index(joint)]
-    step = right * pixels * np.linalg.norm(p - cam.eye) * 2 * np.tan(np.radians(cam.fov_y) / 2) / opts.height
+    return right * pixels * np.linalg.norm(point - cam.eye) * 2 * np.tan(np.radians(cam.fov_y) / 2) / height
+
+
+def _moved_joint_frame(path, frame, joint, pixels, renderer):
+    """The golden frame with one joint's drawing shifted sideways on screen by ``pixels``."""
+    scene = bvhrender.prepare(path, GOLDEN_OPTIONS)
+    f = scene.frame(frame)
+    t = f.tiles[0]
+    p = scene.positions(0, [frame])[0, scene.clips[0].skeleton.index(joint)]
+    step = _camera_step(t.camera, p, pixels, GOLDEN_OPTIONS.height)
     rows = t.rows.copy()
     for ends in (slice(0, 3), slice(4, 7)):  # every ball and bone end at that joint
-        hit = np.all(np.abs(rows[:, ends] - p) < 1e-3 * sc.stages[0].size, axis=1)
+        hit = np.all(np.abs(rows[:, ends] - p) < 1e-3 * t.stage.size, axis=1)
         rows[hit, ends] += step.astype(np.float32)
-    t.rows = rows
-    t.dirty = None
-    renderer.resize(opts.width, opts.height)
-    renderer.draw(tiles, labels)
-    return renderer.rgb()
+    return draw(renderer, dataclasses.replace(f, tiles=(dataclasses.replace(t, rows=rows),)))
 
 
 @pytest.mark.parametrize("path, frame, joints", [
@@ -158,60 +131,107 @@ def test_golden_tolerance_survives_another_rasteriser(renderer):
     Mesa version may do to the same scene."""
     path, frame = GOLDEN_CASES[0]
     golden = iio.imread(GOLDEN / f"{path.stem}_bones_{frame}.png")
-    opts = GOLDEN_OPTIONS
-    sc = render._Scene(render._clips(path, opts), opts)
-    _, tiles, labels = next(sc.frames(np.array([frame])))
-    cam = tiles[0].camera
-    right = np.cross(cam.target - cam.eye, cam.up)
-    half_pixel = right / np.linalg.norm(right) * 0.5 * np.linalg.norm(cam.target - cam.eye) \
-        * 2 * np.tan(np.radians(cam.fov_y) / 2) / opts.height
-    tiles[0].camera = cam.shifted(half_pixel)
-    tiles[0].dirty = None
-    renderer.resize(opts.width, opts.height)
-    renderer.draw(tiles, labels)
-    shifted = renderer.rgb()
+    f = bvhrender.prepare(path, GOLDEN_OPTIONS).frame(frame)
+    cam = f.tiles[0].camera
+    half_pixel = _camera_step(cam, cam.target, 0.5, GOLDEN_OPTIONS.height)
+    moved = dataclasses.replace(f.tiles[0], camera=cam.shifted(half_pixel))
+    shifted = draw(renderer, dataclasses.replace(f, tiles=(moved,)))
     assert np.abs(shifted.astype(int) - golden).max() > 20
     noise = np.random.default_rng(0).integers(-6, 7, shifted.shape)
     assert imagediff.compare(golden, np.clip(shifted + noise, 0, 255).astype(np.uint8)).passed
-    with gl.Renderer(opts.width, opts.height, msaa=4) as r:
-        image = next(render.frames(path, opts, indices=[frame], renderer=r, msaa=4))
+    image = next(bvhrender.frames(path, GOLDEN_OPTIONS, indices=[frame], renderer=renderer, msaa=4))
     assert imagediff.compare(golden, image).passed
 
 
 def test_follow_camera_keeps_the_figure_in_view(walk, renderer):
     opts = SMALL.replace(camera="follow")
-    sc = render._Scene(render._clips(walk, opts), opts)
-    positions = walk.world_positions()
-    for k, tiles, _ in sc.frames():
-        px = tiles[0].camera.project(positions[k], W, H)
+    scene = bvhrender.prepare(walk, opts)
+    positions = scene.positions(0, range(scene.length))
+    for frame in scene.frames():
+        px = frame.tiles[0].camera.project(positions[frame.index], W, H)
         assert (px[:, 0] > 0).all() and (px[:, 0] < W).all() and (px[:, 1] > 0).all() and (px[:, 1] < H).all()
-    first, last = (next(render.frames(walk, opts, indices=[k], renderer=renderer)) for k in (0, 100))
+    first, last = (next(bvhrender.frames(walk, opts, indices=[k], renderer=renderer)) for k in (0, 100))
     # the camera rides along: the figure stays near the middle while the floor scrolls under it
     assert np.abs(last.astype(np.int16) - first)[H // 2 :].max() > 20
 
 
-def test_two_clips_side_by_side_and_overlaid(walk, renderer):
-    chain = load(CHAIN)
-    for layout in ("side", "overlay"):
-        seq = list(render.frames([walk, chain], SMALL, layout=layout, fps=24, renderer=renderer,
-                                 indices=[0, 99, 100]))
-        assert len(seq) == 3 and all(s.shape == (H, W, 3) for s in seq)
-    # the 2 s chain, resampled to 24 fps, is shorter than the walk: it holds its last pose
-    sc = render._Scene(render._clips([walk, chain], SMALL.replace(fps=24)), SMALL.replace(fps=24))
-    assert sc.length == len(walk) > len(sc.clips[1]) == 48
+def test_follow_camera_scrolls_the_floor_and_caches_it_exactly(walk, renderer):
+    """Under a follow camera the grid moves with the world; the incrementally drawn frames (base
+    reused, grid and touched rectangles redrawn) equal frames drawn on their own."""
+    opts = SMALL.replace(camera="follow")
+    seq = list(bvhrender.frames(walk, opts, renderer=renderer))
+    for k in (3, 50, 100):
+        alone = next(bvhrender.frames(walk, opts, indices=[k], renderer=renderer))
+        np.testing.assert_array_equal(seq[k], alone)
+    scene = bvhrender.prepare(walk, opts)
+    floors = [draw(renderer, without_figures(scene.frame(k))).astype(np.int16) for k in (0, 100)]
+    assert np.abs(floors[0] - floors[1]).max() > 20
+
+
+def test_side_by_side_draws_every_tiles_figure(walk, renderer):
+    """Each tile holds its own clip's figure: leaving one tile's figure out changes that tile,
+    and only that tile (a layout that dropped a clip fails here)."""
+    zombie = bvhrender.load(ZOMBIE)
+    frame = bvhrender.prepare([walk, zombie], RenderOptions(width=320, height=120)).frame(10)
+    assert len(frame.tiles) == 2
+    full = draw(renderer, frame)
+    for i, t in enumerate(frame.tiles):
+        x, y, w, h = t.viewport
+        gone = figure_mask(full, draw(renderer, without_figures(frame, tiles={i})).astype(np.int16))
+        inside = gone[:, x : x + w].sum()
+        assert inside > 100, (i, inside)
+        assert gone.sum() == inside  # the other tile is untouched
+
+
+def test_overlay_draws_every_clip_where_its_joints_are(walk, renderer):
+    """Two clips in one scene (the walk, and the walk 40 frames on), the second in the palette's
+    first colour: its capsules cover the pixels around its projected joints, so an overlay that
+    drew only its first clip fails."""
+    scene = bvhrender.prepare([walk, walk[40:]], RenderOptions(width=240, height=180, layout="overlay"))
+    frame = scene.frame(20)
+    (t,) = frame.tiles
+    second = np.all(np.isclose(t.rows[:, 8:11], parse_color("#5aa9e6"), atol=1e-6), axis=1)
+    assert second.sum() == len(scene.figures[1])
+    full = draw(renderer, frame)
+    alone = draw(renderer, dataclasses.replace(frame, tiles=(dataclasses.replace(t, rows=t.rows[~second]),)))
+    ys, xs = np.nonzero(figure_mask(full, alone.astype(np.int16)))
+    assert len(ys) > 50
+    px = t.camera.project(scene.positions(1, [20])[0], 240, 180)
+    assert (px[:, 0] >= xs.min() - 3).all() and (px[:, 0] <= xs.max() + 3).all()
+    assert (px[:, 1] >= ys.min() - 3).all() and (px[:, 1] <= ys.max() + 3).all()
 
 
 def test_gif_and_png_sequence(tmp_path, walk, renderer):
     short = walk[:6]
-    render.render(short, tmp_path / "a.gif", SMALL, renderer=renderer, progress=False)
+    bvhrender.render(short, tmp_path / "a.gif", SMALL, renderer=renderer)
     assert iio.imread(tmp_path / "a.gif", index=None).shape[0] == 6
-    render.render(short, tmp_path / "f%03d.png", SMALL, renderer=renderer, progress=False)
+    bvhrender.render(short, tmp_path / "f%03d.png", SMALL, renderer=renderer)
     assert sorted(p.name for p in tmp_path.glob("f*.png")) == [f"f{i:03d}.png" for i in range(6)]
 
 
+def test_a_shorter_rerender_replaces_the_whole_sequence(tmp_path, walk, renderer):
+    """The frames the pattern names are the target: a re-render replaces them all, a shorter one
+    too, and files the pattern does not name are left alone."""
+    (tmp_path / "notes.txt").write_text("mine")
+    (tmp_path / "f0001.png.bak").write_text("mine too")
+    bvhrender.render(walk[:8], tmp_path / "f%04d.png", SMALL, renderer=renderer)
+    bvhrender.render(walk[:3], tmp_path / "f%04d.png", SMALL, renderer=renderer)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f0000.png", "f0001.png", "f0001.png.bak", "f0002.png",
+                                                          "notes.txt"]
+
+
+def test_a_still_with_start_alone_is_that_frame(tmp_path, walk, renderer):
+    out = tmp_path / "still.png"
+    bvhrender.render(walk, out, SMALL, renderer=renderer, start=40)
+    expected = next(bvhrender.frames(walk, SMALL, start=40, indices=[0], renderer=renderer))  # the video's first
+    np.testing.assert_array_equal(iio.imread(out)[..., :3], expected)
+    with pytest.raises(OutputError, match="one image"):
+        bvhrender.render(walk, out, SMALL, renderer=renderer)
+
+
 def test_label_changes_only_the_corner(walk, renderer):
-    plain = next(render.frames(walk, SMALL, indices=[5], renderer=renderer))
-    labelled = next(render.frames(walk, SMALL, indices=[5], renderer=renderer, label=True))
+    plain = next(bvhrender.frames(walk, SMALL, indices=[5], renderer=renderer))
+    labelled = next(bvhrender.frames(walk, SMALL, indices=[5], renderer=renderer, label=True))
     diff = np.abs(plain.astype(int) - labelled).max(axis=2) > 0
     assert diff[:20].any() and not diff[30:].any()
 
@@ -219,58 +239,89 @@ def test_label_changes_only_the_corner(walk, renderer):
 @pytest.mark.parametrize("output, options, error", [
     ("out.avi", {}, OutputError),
     ("missing/out.mp4", {}, OutputError),
-    ("out.mp4", {"start": 5000}, RenderError),
-    ("out.mp4", {"width": 161}, OutputError),
+    ("out.mp4", {"start": 5000}, OptionError),
+    ("out.mp4", {"width": 162, "height": 121}, OptionError),
+    ("out.gif", {"fps": 60}, OptionError),
+    ("fr%300d.png", {}, OutputError),
+    ("fr%99999999999d.png", {}, OutputError),
+    ("out.mp4", {"distance": 1e-300, "camera": "fixed"}, OptionError),
+    ("out.mp4", {"distance": 1e300, "camera": "fixed"}, OptionError),
 ])
 def test_errors_leave_the_target_untouched(tmp_path, walk, renderer, output, options, error):
     target = tmp_path / output
-    if target.parent.is_dir():
+    if target.parent.is_dir() and "%" not in output:
         target.write_bytes(b"an earlier good video")
     with pytest.raises(error) as info:
-        render.render(walk, target, SMALL.replace(**options), renderer=renderer, progress=False)
+        bvhrender.render(walk, target, SMALL.replace(**options), renderer=renderer)
     assert isinstance(info.value, BVHRenderError) and "\n" not in str(info.value)
-    if target.parent.is_dir():
+    if target.parent.is_dir() and "%" not in output:
         assert target.read_bytes() == b"an earlier good video"
         assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
+    elif target.parent.is_dir():
+        assert list(tmp_path.iterdir()) == []
 
 
-def test_missing_egl_is_one_line_naming_the_packages(monkeypatch):
-    monkeypatch.setattr(gl, "_LIBS", ("libEGL-not-here.so.1",))
-    with pytest.raises(RenderError) as info:
-        gl.Renderer(W, H)
-    message = str(info.value)
-    assert "libEGL-not-here.so.1" in message and "libegl1 libegl-mesa0 libgl1-mesa-dri" in message
-    assert "\n" not in message
+def test_an_output_that_is_an_input_is_refused(tmp_path):
+    clip = tmp_path / "in.mp4"
+    clip.write_bytes(WALK.read_bytes())  # a BVH file with an unlucky name
+    with pytest.raises(OutputError, match="overwrite the input"):
+        bvhrender.render(clip, clip, SMALL)
+    assert clip.read_bytes() == WALK.read_bytes()
+    (tmp_path / "00003.png").write_bytes(WALK.read_bytes())
+    with pytest.raises(OutputError, match="overwrite the input"):
+        bvhrender.render(tmp_path / "00003.png", tmp_path / "%05d.png", SMALL)
+
+
+def test_msaa_beyond_the_device_is_refused_before_any_work(tmp_path, walk, renderer):
+    if renderer.max_samples >= 8:
+        pytest.skip(f"{renderer.renderer} supports 8 samples")
+    out = tmp_path / "a.mp4"
+    with pytest.raises(OptionError, match="at most") as info:
+        bvhrender.render(walk, out, SMALL, msaa=8)
+    assert info.value.field == "msaa" and not out.exists()
+
+
+def test_an_open_frames_iterator_keeps_its_size(walk, renderer):
+    """Frames of one render keep their size while another render uses the same renderer."""
+    it = bvhrender.frames(walk, SMALL, renderer=renderer, indices=[0, 1, 2])
+    first = next(it)
+    next(bvhrender.frames(walk, SMALL.replace(width=96, height=64), renderer=renderer, indices=[0]))
+    rest = list(it)
+    assert first.shape == rest[0].shape == rest[1].shape == (H, W, 3)
+    np.testing.assert_array_equal(rest[0], next(bvhrender.frames(walk, SMALL, renderer=renderer, indices=[1])))
 
 
 def test_clips_with_different_up_axes_stand_up_side_by_side(renderer):
     """The Z-up zombie beside the Y-up walk: each tile frames its own figure upright."""
-    image = next(render.frames([WALK, ZOMBIE], SMALL, indices=[20], renderer=renderer))
-    sc = render._Scene(render._clips([WALK, ZOMBIE], SMALL), SMALL)
-    assert sc.up == "y" and sc.turns[1] is not None
-    zombie_box = sc.surveys[1].boxes[20]
-    extent = zombie_box[1] - zombie_box[0]
+    scene = bvhrender.prepare([WALK, ZOMBIE], SMALL)
+    assert scene.up == "y"
+    pose = scene.positions(1, [20])[0]
+    extent = np.ptp(pose, axis=0)
     assert extent[1] == extent.max()  # tall along the scene's Y
-    assert image.shape == (H, W, 3)
+    assert draw(renderer, scene.frame(20)).shape == (H, W, 3)
+
+
+def test_far_from_the_origin_renders_as_at_the_origin(renderer):
+    """A capture a hundred million units from the origin: float32 would smear it, so the scene
+    moves it near the origin first; the picture is the one of the same capture at the origin."""
+    lines = WALK.read_text().splitlines()
+    at = next(i for i, ln in enumerate(lines) if ln.strip().startswith("OFFSET"))  # the root's
+    x, y, z = (float(v) for v in lines[at].split()[1:4])
+    lines[at] = f"OFFSET {x + 1e8} {y} {z + 3e7}"
+    far = bvhrender.loads("\n".join(lines) + "\n", positions="add")
+    near = next(bvhrender.frames(WALK, SMALL, indices=[30], renderer=renderer, positions="add"))
+    away = next(bvhrender.frames(far, SMALL, indices=[30], renderer=renderer))
+    assert imagediff.compare(near, away).passed
 
 
 def test_frames_rejects_bad_input_before_the_first_frame(walk):
-    with pytest.raises(RenderError):
-        render.frames(walk, SMALL, start=5000)  # not iterated: the error is eager
-    with pytest.raises(IndexError):
-        render.frames(walk, SMALL, indices=[101])
-
-
-def test_follow_camera_scrolls_the_floor_and_caches_it_exactly(walk, renderer):
-    """Under a follow camera the grid moves with the world; the incrementally drawn frames (base
-    reused, grid and touched rectangles redrawn) equal frames drawn on their own."""
-    opts = SMALL.replace(camera="follow")
-    seq = list(render.frames(walk, opts, renderer=renderer))
-    for k in (3, 50, 100):
-        alone = next(render.frames(walk, opts, indices=[k], renderer=renderer))
-        np.testing.assert_array_equal(seq[k], alone)
-    bg = [_background(walk, opts.replace(start=k, end=k + 1), renderer) for k in (0, 100)]
-    assert np.abs(bg[0] - bg[1]).max() > 20
+    with pytest.raises(OptionError):
+        bvhrender.frames(walk, SMALL, start=5000)  # not iterated: the error is eager
+    with pytest.raises(OptionError) as info:
+        bvhrender.frames(walk, SMALL, indices=[101])
+    assert info.value.field == "indices"
+    with pytest.raises(OptionError, match="did you mean 'width'"):
+        bvhrender.frames(walk, SMALL, wdth=3)
 
 
 def test_zero_frame_clip_is_a_clear_error(tmp_path):
@@ -280,9 +331,9 @@ def test_zero_frame_clip_is_a_clear_error(tmp_path):
     path.write_text(head + "Frames: 0\nFrame Time: 0.0333333\n")
     out = tmp_path / "clip.mp4"
     with pytest.raises(RenderError, match=r"clip\.bvh: no frames to render \(Frames: 0\)"):
-        render.render(path, out, SMALL, progress=False)
+        bvhrender.render(path, out, SMALL)
     with pytest.raises(RenderError, match="no frames to render"):
-        render.frames(path, SMALL)
+        bvhrender.frames(path, SMALL)
     assert not out.exists()
 
 
@@ -291,81 +342,30 @@ def test_gif_of_a_120fps_clip_plays_in_real_time(tmp_path, walk, renderer, fps, 
     """Browsers slow GIF delays under 2 cs to 10 cs: unasked, a fast clip goes out at 50 fps."""
     clip = walk[:25].resample(120.0)  # one second
     out = tmp_path / "fast.gif"
-    render.render(clip, out, SMALL.replace(width=64, height=48, fps=fps), renderer=renderer, progress=False)
+    bvhrender.render(clip, out, SMALL.replace(width=64, height=48, fps=fps), renderer=renderer)
     frames, seconds = imageio_ffmpeg.count_frames_and_secs(str(out))
     assert frames == pytest.approx(expected, abs=2)
     assert seconds == pytest.approx(1.0, abs=0.05)
 
 
-@pytest.mark.parametrize("fps", [51, 120])
-def test_gif_faster_than_browsers_play_is_refused_before_any_work(tmp_path, fps):
+def test_a_clip_faster_than_any_output_plays_at_the_highest_rate(tmp_path, renderer):
+    """Frame Time 1e-5 (100,000 fps): rendered at 1000 fps, the most an MP4 here holds, over the
+    capture's own span (not as 0 fps, or one frame per capture frame)."""
+    text = WALK.read_text()
+    head = text[: text.index("Frame Time:")]
+    body = text[text.index("Frame Time:") :].split("\n", 1)[1]
+    fast = bvhrender.loads(head + "Frame Time: 0.00001\n" + body)
+    out = tmp_path / "fast.mp4"
+    stats = bvhrender.render(fast, out, SMALL, renderer=renderer)
+    ffmpeg = imageio_ffmpeg.get_ffmpeg_exe()
+    probe = subprocess.run([ffmpeg, "-hide_banner", "-i", str(out)], capture_output=True, text=True)
+    assert re.search(r"Video: h264 .* 1k fps", probe.stderr)  # ffmpeg's way of writing 1000
+    assert stats.frames == len(decode(out)[1]) == int((len(fast) - 1) * 1e-5 * 1000) + 1
+
+
+def test_gif_faster_than_browsers_play_is_refused_before_any_work(tmp_path):
     out = tmp_path / "fast.gif"
     # a clip that does not exist: the refusal must come before anything is loaded
-    with pytest.raises(OutputError, match=r"GIF plays at most 50 fps .*--fps 50 or less, or \.mp4"):
-        render.render(tmp_path / "missing.bvh", out, SMALL.replace(fps=fps), progress=False)
-    assert list(tmp_path.iterdir()) == []
-
-
-def _label_texts(sc, k):
-    """The masks of frame ``k``'s labels."""
-    return [lab.mask for lab in sc._labels(k)]
-
-
-@pytest.mark.parametrize("start, fps, k, text", [
-    (50, None, 0, "frame 50  2.08 s"),
-    (50, None, 1, "frame 51  2.13 s"),
-    ("2.5s", None, 0, "frame 60  2.50 s"),  # the first frame at or after 2.5 s
-    (50, 12, 1, "frame 52  2.17 s"),  # resampled: the capture's own frame at that time
-    (None, None, 7, "frame 7  0.29 s"),
-])
-def test_label_names_the_captures_own_frame_and_time(walk, start, fps, k, text):
-    from bvhrender.font import text_mask
-
-    opts = SMALL.replace(width=480, height=240, start=start, end=70, fps=fps, label=True)
-    sc = render._Scene(render._clips(walk, opts), opts)
-    (mask,) = _label_texts(sc, k)
-    assert np.array_equal(mask, text_mask(f"{walk.name}  {text}", render._label_scale(240)))
-
-
-def test_side_by_side_labels_stay_inside_their_tiles(walk, monkeypatch):
-    from bvhrender import font
-
-    zombie = load(ZOMBIE)
-    opts = RenderOptions(width=480, height=240, layout="side", label=True, start=10, end=40)
-    sc = render._Scene(render._clips([walk, zombie], opts), opts)
-    calls = []
-    real = font.text_mask
-    monkeypatch.setattr(font, "text_mask", lambda text, scale=1: calls.append(text) or real(text, scale))
-    for k in range(len(sc.clips[0])):
-        labels = sc._labels(k)
-        for lab, (vp, _) in zip(labels, sc.tiles):
-            assert vp[0] <= lab.x and lab.x + lab.mask.shape[1] + lab.shadow <= vp[0] + vp[2]
-    # the names were shortened with an ellipsis, the stamp kept whole
-    assert np.array_equal(sc._labels(0)[0].mask, real("bvhtoolbox_walk01...  frame 10  0.42 s", 1))
-    # only the stamps are rasterised per frame; the names were once, when the scene was made
-    assert calls and not any(walk.name[:10] in c or zombie.name[:10] in c for c in calls)
-
-
-def test_a_label_too_long_for_its_tile_is_cut_at_the_tile(walk):
-    opts = RenderOptions(width=96, height=120, layout="side", label=True, start=10, end=12)
-    sc = render._Scene(render._clips([walk, walk], opts), opts)
-    for lab, (vp, _) in zip(sc._labels(1), sc.tiles):
-        assert lab.x + lab.mask.shape[1] + lab.shadow <= vp[0] + vp[2]
-
-
-def test_overlay_names_fit_the_frame(walk):
-    zombie = load(ZOMBIE)
-    opts = RenderOptions(width=160, height=120, layout="overlay", label=True, end=3)
-    sc = render._Scene(render._clips([walk, zombie], opts), opts)
-    labels = sc._labels(2)
-    assert len(labels) == 3
-    assert all(lab.x + lab.mask.shape[1] <= 160 - lab.x for lab in labels)
-
-
-@pytest.mark.parametrize("path", [WALK, ZOMBIE])
-def test_floor_basis_spans_the_floor(path):
-    opts = SMALL
-    sc = render._Scene(render._clips(path, opts), opts)
-    basis = sc._floor_basis()
-    assert basis.shape == (2, 3)
-    assert np.allclose(basis @ sc.upv, 0) and np.allclose(basis @ basis.T, np.eye(2))
+    with pytest.raises(OptionError, match=r"GIF plays at most 50 fps") as info:
+        bvhrender.render(tmp_path / "missing.bvh", out, SMALL.replace(fps=51))
+    assert info.value.field == "fps" and list(tmp_path.iterdir()) == []

@@ -3,7 +3,6 @@
 // shadow wins, so overlapping shapes never darken twice (the floor comes from the cached
 // background, which the frame held before any shadow).
 uniform sampler2D u_background;
-uniform float u_size;
 uniform float u_strength;
 in vec3 v_p;
 flat in vec3 v_a;
@@ -12,11 +11,7 @@ flat in vec2 v_h;
 flat in float v_r;
 out vec4 f_color;
 
-uniform vec3 u_shadow;       // height limit, spread with height, base reach (x size)
-
-float reach(float r, float h) {
-    return r + u_shadow.y * min(h, u_shadow.x * u_size) + u_shadow.z * u_size;
-}
+#include "shadow_reach.glsl"
 
 void main() {
     vec3 ab = v_b - v_a;

@@ -4,7 +4,6 @@
 uniform mat4 u_view_proj;
 uniform vec3 u_up;
 uniform float u_ground;
-uniform float u_size;        // the figure size: how soft and how far shadows reach
 uniform int u_balls;         // 0: balls (a == b) cast none, the bones' shadows cover them
 in vec4 in_a;                // a.xyz, radius
 in vec4 in_b;                // b.xyz, depth bias (unused here)
@@ -14,11 +13,7 @@ flat out vec3 v_b;
 flat out vec2 v_h;
 flat out float v_r;
 
-uniform vec3 u_shadow;       // height limit, spread with height, base reach (x size)
-
-float reach(float r, float h) {
-    return r + u_shadow.y * min(h, u_shadow.x * u_size) + u_shadow.z * u_size;
-}
+#include "shadow_reach.glsl"
 
 void main() {
     float ha = max(dot(in_a.xyz, u_up) - u_ground, 0.0);

@@ -1,11 +1,11 @@
-"""Scene data: sides from joint names, which instances a style draws, radii from the figure's size."""
+"""Figures: sides from joint names, which instances a style draws, radii from the figure's size."""
 
 import numpy as np
 import pytest
 
-from bvhrender import scene
+from bvhrender import figure
 from bvhrender.clip import load
-from bvhrender.scene import CENTRE, LEFT, RIGHT
+from bvhrender.figure import CENTRE, LEFT, RIGHT
 
 from conftest import FIXTURES, shared_params
 
@@ -18,7 +18,7 @@ from conftest import FIXTURES, shared_params
     ("Spine1", CENTRE), ("joint_Root", CENTRE), ("Head_end", CENTRE), ("rotator", CENTRE),
 ])
 def test_side_of(name, side):
-    assert scene.side_of(name) == side
+    assert figure.side_of(name) == side
 
 
 # Names as the corpus's exporters write them (Bandai, Daz/Poser, MakeHuman old and new rigs,
@@ -38,13 +38,13 @@ REAL_RIG_SIDES = [
 
 @pytest.mark.parametrize("name, side", REAL_RIG_SIDES)
 def test_side_of_real_rig_names(name, side):
-    assert scene.side_of(name) == side
+    assert figure.side_of(name) == side
 
 
 def test_sides_inherit_from_the_parent():
     names = ["Hips", "lHand", "Thumb1", "Thumb1_end", "Neck"]
     parents = np.array([-1, 0, 1, 2, 0])
-    assert scene.sides(names, parents).tolist() == [CENTRE, LEFT, LEFT, LEFT, CENTRE]
+    assert figure.sides(names, parents).tolist() == [CENTRE, LEFT, LEFT, LEFT, CENTRE]
 
 
 def _chain():
@@ -56,7 +56,7 @@ def _chain():
 
 
 def test_bones_skip_zero_length_and_put_balls_on_joints_only():
-    fig = scene.build_figure(*_chain(), "bones", 100.0, (1, 1, 1))
+    fig = figure.build_figure(*_chain(), "bones", 100.0, (1, 1, 1))
     bones = [(a, b) for a, b in zip(fig.a, fig.b) if a != b]
     balls = [a for a, b in zip(fig.a, fig.b) if a == b]
     assert sorted(bones) == [(1, 2), (2, 3)]
@@ -64,32 +64,32 @@ def test_bones_skip_zero_length_and_put_balls_on_joints_only():
 
 
 def test_points_are_every_point_and_sticks_have_no_balls():
-    pts = scene.build_figure(*_chain(), "points", 100.0, (1, 1, 1))
+    pts = figure.build_figure(*_chain(), "points", 100.0, (1, 1, 1))
     assert (pts.a == pts.b).all() and sorted(pts.a) == [0, 2, 3]
-    sticks = scene.build_figure(*_chain(), "sticks", 100.0, (1, 1, 1))
+    sticks = figure.build_figure(*_chain(), "sticks", 100.0, (1, 1, 1))
     assert (sticks.a != sticks.b).all()
 
 
 def test_radii_follow_the_figure_size():
     parents, ends, side, rest = _chain()
-    small = scene.build_figure(parents, ends, side, rest, "bones", 100.0, (1, 1, 1))
-    big = scene.build_figure(parents, ends, side, rest * 1000, "bones", 100000.0, (1, 1, 1))
+    small = figure.build_figure(parents, ends, side, rest, "bones", 100.0, (1, 1, 1))
+    big = figure.build_figure(parents, ends, side, rest * 1000, "bones", 100000.0, (1, 1, 1))
     np.testing.assert_allclose(big.static[:, 3], small.static[:, 3] * 1000, rtol=1e-5)
 
 
 def test_instances_and_back_to_front():
-    fig = scene.build_figure(*_chain(), "bones", 100.0, (1, 1, 1))
+    fig = figure.build_figure(*_chain(), "bones", 100.0, (1, 1, 1))
     pos = np.array([[[0, 0, 0], [0, 0, 0], [0, 50, 0], [0, 100, 0.0]]])
-    rows = scene.back_to_front(scene.instances(fig, pos), np.array([0, 500.0, 0]))
+    rows = figure.back_to_front(figure.instances(fig, pos), np.array([0, 500.0, 0]))
     mid = 0.5 * (rows[0, :, 0:3] + rows[0, :, 4:7])
     dist = np.linalg.norm(mid - [0, 500, 0], axis=1)
     assert (np.diff(dist) <= 1e-6).all()
 
 
 def test_floor_and_grid():
-    assert scene.ground_height(3.0, 1.0) == 2.0
-    assert scene.grid_spacing(180.0) == 50.0
-    assert scene.grid_spacing(1.8) == pytest.approx(0.5)
+    assert figure.ground_height(3.0, 1.0) == 2.0
+    assert figure.grid_spacing(180.0) == 50.0
+    assert figure.grid_spacing(1.8) == pytest.approx(0.5)
 
 
 def _face():
@@ -105,27 +105,27 @@ def _face():
 @pytest.mark.parametrize("style", ["bones", "points", "points+sticks"])
 def test_crowded_face_points_get_small_balls_that_do_not_overlap(style):
     parents, ends, side, rest = _face()
-    fig = scene.build_figure(parents, ends, side, rest, style, 200.0, (1, 1, 1))
+    fig = figure.build_figure(parents, ends, side, rest, style, 200.0, (1, 1, 1))
     balls = {int(a): r for a, b, r in zip(fig.a, fig.b, fig.static[:, 3]) if a == b}
     gap = 6 / 7
     for j in range(2, 10):
         assert balls[j] <= gap / 2 + 1e-6  # not the figure-sized 3-4 unit ball
-    assert balls[0] == pytest.approx(scene.RADII[style][0] * 200.0)  # uncrowded: full size
+    assert balls[0] == pytest.approx(figure.RADII[style][0] * 200.0)  # uncrowded: full size
 
 
 def test_coincident_helpers_draw_once_and_neutral():
     parents, ends, side, rest = _face()
-    fig = scene.build_figure(parents, ends, side, rest, "bones", 200.0, (1, 1, 1))
+    fig = figure.build_figure(parents, ends, side, rest, "bones", 200.0, (1, 1, 1))
     at_helper = [k for k, (a, b) in enumerate(zip(fig.a, fig.b)) if b in (10, 11)]
     assert len(at_helper) == 2  # one bone from the head, one ball: not two of each
-    centre = scene.tints((1, 1, 1))[CENTRE]
+    centre = figure.tints((1, 1, 1))[CENTRE]
     for k in at_helper:
         np.testing.assert_allclose(fig.static[k, 8:11], centre, rtol=1e-6)
 
 
 def test_fanned_sibling_bones_are_no_fatter_than_their_spacing():
     parents, ends, side, rest = _face()
-    fig = scene.build_figure(parents, ends, side, rest, "bones", 200.0, (1, 1, 1))
+    fig = figure.build_figure(parents, ends, side, rest, "bones", 200.0, (1, 1, 1))
     face_bones = [r for a, b, r in zip(fig.a, fig.b, fig.static[:, 3]) if a != b and 2 <= b < 10]
     assert len(face_bones) == 8 and max(face_bones) <= 0.5 * 6 / 7 + 1e-6
 
@@ -146,8 +146,33 @@ def _tied_overlaps(fig, parents, pos):
 def test_real_rigs_balls_never_overlap(path):
     clip = load(path)
     pos = clip.world_positions(slice(0, 1))[0]
-    size = scene.figure_size(np.ptp(pos, axis=0))
-    side = scene.sides(clip.names, clip.parents)
+    size = figure.figure_size(np.ptp(pos, axis=0))
+    side = figure.sides(clip.names, clip.parents)
     for style in ("bones", "points"):
-        fig = scene.build_figure(clip.parents, clip.is_end_site, side, pos, style, size, (1, 1, 1))
+        fig = figure.build_figure(clip.parents, clip.is_end_site, side, pos, style, size, (1, 1, 1))
         assert not _tied_overlaps(fig, clip.parents, pos), (path.name, style)
+
+
+def test_crowding_memory_stays_linear_in_a_sibling_group():
+    """A root with 5,000 children (a point cloud written as a rig): the pairwise distances are
+    taken in blocks, so the peak stays near the group's size, not its square."""
+    import tracemalloc
+
+    n = 5_001
+    parents = np.zeros(n, np.int64)
+    parents[0] = -1
+    rest = np.random.default_rng(0).normal(size=(n, 3))
+    tracemalloc.start()
+    try:
+        same, near, sib = figure.crowding(parents, rest, 1.0)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 100e6, f"{peak / 1e6:.0f} MB"  # the whole matrix at once: 600 MB
+    # the answers are those of the whole distance matrix, for a sample of points
+    k = np.arange(1, n, 499)
+    d = np.linalg.norm(rest[k][:, None] - rest[None], axis=2)
+    d[np.arange(len(k)), k] = np.inf
+    np.testing.assert_allclose(near[k], d.min(axis=1))
+    np.testing.assert_allclose(sib[k], d[:, 1:].min(axis=1))
+    assert (same == np.arange(n)).all()

@@ -1,0 +1,168 @@
+"""``bvhrender batch``: render every BVH file under a folder, in parallel, resumably.
+
+    plan     which files, where each output goes, which must not be rendered, which are done
+    pool     the parent's side: spawned workers, one job each at a time, deaths survived
+    worker   a worker process: one GL renderer, a file at a time
+    report   a record per file, the summary, the JSON report
+
+Every output appears atomically (a PNG sequence as a whole set), so whatever stops a run (a
+file's failure, Ctrl-C, SIGTERM, a killed worker or parent) leaves each output either as it was
+or complete, and no temporary behind. Library code never prints: ``run`` reports through
+callbacks. Workers are spawned, so a script calling ``run`` must do so under
+``if __name__ == "__main__":``.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable
+
+from .. import dataset
+from ..encode import KINDS, check_frame_size
+from ..errors import OptionError
+from ..options import ReadOptions, RenderOptions, build
+from . import plan
+from .plan import Job
+from .pool import Pool, stoppable
+from .report import FAILED, RENDERED, SKIPPED, Record, Summary, check_writable, write_report
+
+__all__ = ["FAILED", "RENDERED", "SKIPPED", "Record", "Summary", "default_jobs", "run", "write_report"]
+
+
+def default_jobs() -> int:
+    """The CPUs this process may run on: a Slurm allocation or a taskset, not the whole node."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # macOS, Windows
+        return os.cpu_count() or 1
+
+
+def _shard(shard: tuple[int, int] | str | None) -> tuple[int, int] | None:
+    """``(K, N)`` or ``"K/N"``, checked by the one parser either way."""
+    if shard is None:
+        return None
+    if isinstance(shard, str):
+        return dataset.parse_shard(shard)
+    if not isinstance(shard, (tuple, list)) or not all(isinstance(v, int) and not isinstance(v, bool) for v in shard):
+        raise OptionError("shard", f"expected (K, N) or 'K/N', got {shard!r}")
+    return dataset.parse_shard("/".join(map(str, shard)))
+
+
+def _check_device(device: int | str | None) -> None:
+    if device in (None, "all"):
+        return
+    if not isinstance(device, int) or isinstance(device, bool) or device < 0:
+        raise OptionError("device", f"must be a device number (0, 1, ...) or 'all', got {device!r}")
+    from ..gl import device_count
+
+    count = device_count()
+    if count and device >= count:
+        raise OptionError("device", f"no device {device}: EGL lists {count} (0 to {count - 1})")
+
+
+def _devices(device: int | str | None, workers: int) -> list[int | None]:
+    """The device of each worker: all on ``device`` (None: the default), or with ``"all"``
+    worker i on device i modulo the devices EGL lists."""
+    if device != "all":
+        return [device] * workers  # type: ignore[list-item]
+    from ..gl import device_count
+
+    count = max(1, device_count())
+    return [i % count for i in range(workers)]
+
+
+def _check_usage(out_dir: str | os.PathLike, fmt: str, pattern: str, shard: tuple[int, int] | str | None,
+                 options: RenderOptions, jobs: int | None, device: int | str | None,
+                 report: str | os.PathLike | None) -> tuple[int, int] | None:
+    """``OptionError`` for any wrong usage, before any work; the shard as (K, N)."""
+    if fmt not in KINDS:
+        raise OptionError("format", f"unknown format {fmt!r}; choose from {', '.join(KINDS)}")
+    dataset.check_pattern(pattern)
+    shard = _shard(shard)
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise OptionError("output", f"{os.fspath(out_dir)!r} is not a folder")
+    check_frame_size(fmt, options.width, options.height)
+    if jobs is not None and (not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1):
+        raise OptionError("jobs", f"must be a whole number of at least 1, got {jobs!r}")
+    _check_device(device)
+    if report is not None:
+        check_writable(report)
+    return shard
+
+
+def run(
+    in_dir: str | os.PathLike,
+    out_dir: str | os.PathLike,
+    options: RenderOptions,
+    read: ReadOptions | None = None,
+    *,
+    fmt: str = "mp4",
+    pattern: str = dataset.DEFAULT_GLOB,
+    jobs: int | None = None,
+    shard: tuple[int, int] | str | None = None,
+    skip_existing: bool = False,
+    report: str | os.PathLike | None = None,
+    device: int | str | None = None,
+    on_record: Callable[[Record], None] | None = None,
+    on_frames: Callable[[int], None] | None = None,
+    on_plan: Callable[[int], None] | None = None,
+) -> Summary:
+    """Render the (shard's) files under ``in_dir`` into ``out_dir``, mirroring its folders
+    (``a/b.bvh`` to ``OUT/a/b.mp4``, or with ``fmt="png"`` to ``OUT/a/b/%05d.png``).
+
+    Wrong usage is an ``OptionError`` before any work: the format, ``pattern``, ``shard`` (K, N)
+    or ``"K/N"``, the frame size for the format, ``jobs``, ``device`` (an index, or ``"all"`` to
+    spread the workers over every device) and a ``report`` path that cannot be written or would
+    replace an input or an output. A file's failure is its record, never raised.
+
+    ``on_plan(n)`` once the plan is made: n records are to come, through ``on_record(record)``
+    as each file fails or is rendered (files skipped by ``skip_existing`` are only counted);
+    ``on_frames(n)`` as frames are done. Ctrl-C (or SIGTERM, SIGHUP) stops the workers, each
+    removing its temporaries, and is raised again.
+    """
+    started = time.perf_counter()
+    options, read = build(options, read)
+    shard = _check_usage(out_dir, fmt, pattern, shard, options, jobs, device, report)
+    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard)
+    if report is not None and (replaced := the_plan.replaces(report)) is not None:
+        raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
+
+    todo, records = plan.settle(the_plan.jobs, skip_existing)
+    todo, refused, made = plan.make_folders(todo, out_dir) if todo else ([], [], [])
+    failed = the_plan.failed + refused
+    records += failed
+    on_record = on_record or (lambda record: None)
+    if on_plan is not None:
+        on_plan(len(failed) + len(todo))
+    for record in failed:
+        on_record(record)
+
+    def settled(record: Record) -> None:
+        records.append(record)
+        on_record(record)
+
+    try:
+        if todo:
+            _render(todo, options, read, _devices(device, min(jobs or default_jobs(), len(todo))),
+                    on_frames or (lambda n: None), settled)
+    finally:
+        plan.remove_empty(made)
+    records.sort(key=lambda r: os.fsencode(r.input))
+    summary = Summary.of(records, time.perf_counter() - started)
+    if report is not None:
+        write_report(report, records, summary)
+    return summary
+
+
+def _render(todo: list[Job], options: RenderOptions, read: ReadOptions, devices: list[int | None],
+            on_frames: Callable[[int], None], on_record: Callable[[Record], None]) -> None:
+    """The pool over ``todo``, stopped at once (and the error raised again) on anything unexpected."""
+    pool = Pool(options, read)
+    with stoppable():
+        try:
+            pool.run(todo, devices, on_frames, on_record)
+        except BaseException:
+            pool.terminate()
+            raise
+    pool.close()

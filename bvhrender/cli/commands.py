@@ -1,0 +1,176 @@
+"""The commands: each parses its flags (``common``), calls the library and prints what happened.
+Heavy modules are imported inside the commands, so ``--help`` and usage errors stay instant."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+import click
+
+from ..options import ReadOptions, RenderOptions
+from . import cli, params
+from .common import PICTURE, READ, VIDEO, explicit_fields, shared
+
+
+def _progress(quiet: bool, unit: str = "frames", label: str = ""):
+    """A progress bar (shown on a terminal unless ``quiet``) and ``render``'s callback driving it."""
+    from ..progress import Bar
+
+    bar = Bar(0, unit, label, enabled=not quiet)
+
+    def update(done: int, total: int) -> None:
+        bar.total = total
+        bar.advance(done - bar.done, done - bar.frames)
+
+    return bar, update
+
+
+@cli.command("render")
+@click.argument("clips", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(),
+              help="Output: .mp4, .gif, a PNG pattern such as frames/%05d.png, or one still.png.")
+@shared(PICTURE, VIDEO, READ)
+def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, read: ReadOptions, quiet: bool,
+                   device: int | None) -> None:
+    """Render CLIPS (one or more .bvh files) to OUTPUT; the default command, so
+    ``bvhrender clip.bvh -o clip.mp4`` needs no ``render``."""
+    from ..pipeline import render
+
+    started = time.perf_counter()
+    bar, update = _progress(quiet, label=os.path.basename(output))
+    try:
+        stats = render(list(clips), output, options, read=read, device=device, progress=update)
+    finally:
+        bar.close()
+    if not quiet:
+        click.echo(f"wrote {output}: {stats.frames} frames in {time.perf_counter() - started:.2f} s", err=True)
+
+
+@cli.command("info")
+@click.argument("clip", type=click.Path(dir_okay=False))
+@shared(READ, device=False, quiet=False)
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object for machines.")
+def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
+    """Describe CLIP: joints, channels, frames, frame rate, bounds, up axis and units."""
+    from ..clip import load
+    from ..info import describe, format_text
+
+    summary = describe(load(clip, read))
+    click.echo(json.dumps(summary, indent=2) if as_json else format_text(summary))
+
+
+@cli.command("batch")
+@click.argument("in_dir", type=click.Path(file_okay=False, exists=True))
+@click.option("-o", "--output", "out_dir", required=True, type=click.Path(file_okay=False),
+              help="Folder for the renders; IN_DIR's sub-folders are mirrored in it.")
+@click.option("--format", "fmt", type=click.Choice(["mp4", "gif", "png"]), default="mp4", show_default=True,
+              help="png: a folder of frames per file, NAME/%05d.png.")
+@click.option("--glob", "pattern", default="**/*.bvh", show_default=True, help="Which files, relative to IN_DIR.")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
+              help="Worker processes, each with its own GL context [default: the CPUs this process may use].")
+@click.option("--shard", type=params.SHARD, default=None,
+              help="Render only shard K of N (K from 0 to N-1), chosen by a hash of each relative path.")
+@click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
+@click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
+@shared(PICTURE, VIDEO, READ, device_all=True)
+def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None, shard: tuple[int, int] | None,
+                  skip_existing: bool, report: str | None, options: RenderOptions, read: ReadOptions, quiet: bool,
+                  device: int | str | None) -> None:
+    """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
+    from .. import batch
+    from ..progress import Bar
+
+    bar = Bar(0, "files", enabled=not quiet)
+
+    def planned(total: int) -> None:
+        bar.total = total
+        if not total and not quiet:
+            bar.say(f"no files to render: none match {pattern} under {in_dir}" if not skip_existing
+                    else "nothing to render: every output is up to date")
+
+    def recorded(record) -> None:
+        if record.error:
+            bar.say(record.error)
+        bar.advance(1)
+
+    try:
+        summary = batch.run(in_dir, out_dir, options, read, fmt=fmt, pattern=pattern, jobs=jobs, shard=shard,
+                            skip_existing=skip_existing, report=report, device=device, on_plan=planned,
+                            on_frames=lambda n: bar.advance(frames=n), on_record=recorded)
+    finally:
+        bar.close()
+    if not quiet:
+        click.echo(summary.line(), err=True)
+    if summary.failed:
+        sys.exit(1)
+
+
+@cli.command("check")
+@click.argument("clips", type=click.Path(exists=True))
+@click.option("--golden", required=True, type=click.Path(file_okay=False),
+              help="Golden folder: for one clip its PNGs and options.json; for a folder of clips, a tree mirroring it.")
+@click.option("--frames", type=params.FRAME_LIST, default=None,
+              help="Output frame numbers, e.g. 0,50,100 [default: the golden set's, else 4 evenly spaced].")
+@click.option("--update", is_flag=True, help="Write or refresh the golden PNGs and options.json instead of comparing.")
+@click.option("--out", "failures", default="check-failures", show_default=True, type=click.Path(file_okay=False),
+              help="Where a mismatch's rendered frame, difference image and golden|rendered|difference strip go.")
+@click.option("--junit", type=click.Path(dir_okay=False), default=None, help="Write a JUnit XML report here.")
+@click.option("--glob", "pattern", default="**/*.bvh", show_default=True, help="Which files, when CLIPS is a folder.")
+@click.option("--tolerance", type=click.FloatRange(0, 1), default=None,
+              help="Fraction of pixels that may differ [default: the golden set's, else imagediff.MAX_BAD].")
+@shared(PICTURE, READ)
+def check_command(clips: str, golden: str, frames: tuple[int, ...] | None, update: bool, failures: str,
+                  junit: str | None, pattern: str, tolerance: float | None, options: RenderOptions,
+                  read: ReadOptions, quiet: bool, device: int | None) -> None:
+    """Render key frames of CLIPS (a .bvh file or a folder of them) and compare them with golden
+    images; exit 1 on any mismatch. Stored options.json settings apply unless given here."""
+    from .. import check
+    from ..golden import Settings
+
+    given = Settings(options, read, frames, tolerance)
+    explicit = explicit_fields(click.get_current_context())
+    results = check.run(clips, golden, given, explicit, failures=failures, update=update, pattern=pattern,
+                        device=device)
+    for result in results:
+        if result.error:
+            click.echo(f"ERROR {result.name}: {result.error}")
+        for frame in result.frames:
+            click.echo(check.format_line(result, frame))
+    if junit:
+        check.write_junit(junit, results)
+    failed = sum(not r.passed for r in results)
+    if not quiet:
+        click.echo(f"{len(results) - failed} of {len(results)} clips {'written' if update else 'passed'}", err=True)
+    if failed:
+        sys.exit(1)
+
+
+@cli.command("sheet")
+@click.argument("clip", type=click.Path(dir_okay=False, exists=True))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="The sheet, a .png file.")
+@click.option("--frames", type=params.FRAME_CHOICE, default="4", show_default=True,
+              help="How many key frames, spread evenly; or a list of output frame numbers, e.g. 0,40,80.")
+@click.option("--every", type=params.TIME, default=None,
+              help="One key frame every interval instead: 0.5s (seconds) or 30 (frames).")
+@click.option("--columns", type=click.IntRange(min=1), default=None, help="Panels per row [default: all in one row].")
+@click.option("--styles", type=params.STYLE_LIST, default=None,
+              help="Several styles, one block of rows each, e.g. points,sticks [default: --style].")
+@shared(PICTURE, READ)
+def sheet_command(clip: str, output: str, frames: int | tuple[int, ...], every, columns: int | None,
+                  styles: tuple[str, ...] | None, options: RenderOptions, read: ReadOptions, quiet: bool,
+                  device: int | None) -> None:
+    """Put key frames of CLIP side by side (or in a grid) in one labelled PNG."""
+    from .. import sheet
+
+    ctx = click.get_current_context()
+    if every is not None and ctx.get_parameter_source("frames") is not click.core.ParameterSource.DEFAULT:
+        raise click.UsageError("--frames and --every are mutually exclusive: give one or the other", ctx)
+    count, picks = (frames, None) if isinstance(frames, int) else (None, list(frames))
+    width, height = sheet.write_sheet(clip, output, options, read, count=count, frames=picks,
+                                      every=every, columns=columns, styles=list(styles) if styles else None,
+                                      device=device)
+    if not quiet:
+        click.echo(f"wrote {output}: {width}x{height}", err=True)

@@ -1,0 +1,120 @@
+"""The flags commands share, declared once: what a picture looks like, how video is encoded,
+how files are read, and the common ``-q`` and ``--device``. A command decorated with
+``@shared(...)`` gets them parsed into one ``RenderOptions`` and one ``ReadOptions``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from collections.abc import Callable
+from typing import Any
+
+import click
+
+from ..errors import OptionError
+from ..options import CAMERAS, LAYOUTS, PRESETS, READINGS, STYLES, UPS, VIEWS, ReadOptions, RenderOptions
+from . import params
+
+_DEFAULTS = RenderOptions()
+Spec = tuple[tuple[str, ...], dict[str, Any]]
+
+PICTURE: list[Spec] = [
+    (("--style",), dict(type=click.Choice(STYLES), default=_DEFAULTS.style, show_default=True,
+                        help="bones: shaded capsules and joints; points: a sphere per joint; "
+                             "sticks: a line per bone.")),
+    (("--size",), dict(type=params.SIZE, default=f"{_DEFAULTS.width}x{_DEFAULTS.height}", show_default=True,
+                       help="Frame size WIDTHxHEIGHT in pixels.")),
+    (("--fps",), dict(type=float, default=None,
+                      help="Output frame rate [default: the clip's]; another rate resamples by time.")),
+    (("--start",), dict(type=params.TIME, default=None, help="First frame: a frame number (120) or seconds (2.5s).")),
+    (("--end",), dict(type=params.TIME, default=None,
+                      help="Stop before this frame number or time (seconds with 's').")),
+    (("--camera",), dict(type=click.Choice(CAMERAS), default=_DEFAULTS.camera, show_default=True,
+                         help="fit: frame the whole clip; follow: track the root; "
+                              "fixed: --azimuth/--elevation/--distance.")),
+    (("--azimuth",), dict(type=float, default=None, help="Camera angle about the up axis, degrees.")),
+    (("--elevation",), dict(type=float, default=None, help="Camera angle above the ground, degrees.")),
+    (("--distance",), dict(type=float, default=None,
+                           help="Camera distance from the target, file units [default: fit].")),
+    (("--view",), dict(type=click.Choice(VIEWS), default=None, help="Look from the front, the side or the top.")),
+    (("--up",), dict(type=click.Choice(UPS), default=_DEFAULTS.up, show_default=True,
+                     help="The up axis of the capture.")),
+    (("--bg", "background"), dict(type=params.COLOR, default=_DEFAULTS.background, show_default=True,
+                                  help="Background colour (#rrggbb or a name).")),
+    (("--color",), dict(type=params.COLOR, default=_DEFAULTS.color, show_default=True,
+                        help="Skeleton colour (#rrggbb or a name).")),
+    (("--label/--no-label",), dict(default=_DEFAULTS.label, show_default=True,
+                                   help="Draw the clip name and frame/time on the frames.")),
+    (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,
+                       help="Multisampling on top of the built-in anti-aliasing (slow on CPUs).")),
+]
+VIDEO: list[Spec] = [
+    (("--crf",), dict(type=click.IntRange(0, 51), default=_DEFAULTS.crf, show_default=True,
+                      help="H.264 quality: lower is better and larger.")),
+    (("--preset",), dict(type=click.Choice(PRESETS), default=_DEFAULTS.preset, show_default=True,
+                         help="x264 speed against file size.")),
+    (("--layout",), dict(type=click.Choice(LAYOUTS), default=_DEFAULTS.layout, show_default=True,
+                         help="Several clips: side by side, or overlaid in one scene.")),
+]
+READ: list[Spec] = [
+    (("--positions",), dict(type=click.Choice(READINGS), default="auto", show_default=True,
+                            help="How position channels of joints with a non-zero OFFSET are read: added to the "
+                                 "OFFSET, replacing it, or decided per joint from the data.")),
+]
+QUIET: Spec = (("-q", "--quiet"), dict(is_flag=True, help="No progress bar and no summary line."))
+
+
+def _device(allow_all: bool) -> Spec:
+    more = "; 'all' spreads the workers over every device" if allow_all else ""
+    return (("--device",), dict(type=params.DeviceType(allow_all), default=None,
+                                help=f"EGL device to render on [default: $BVHRENDER_DEVICE, else EGL's]{more}."))
+
+
+def _dest(decls: tuple[str, ...]) -> str:
+    """The keyword click passes for an option: its explicit name, else its first flag's."""
+    named = [d for d in decls if not d.startswith("-")]
+    return named[0] if named else max(decls, key=len).lstrip("-").split("/")[0].replace("-", "_")
+
+
+def usage(error: OptionError) -> click.BadParameter:
+    """A library ``OptionError`` as the usage error of the flag that set the field."""
+    return click.BadParameter(error.reason, param_hint=f"'{params.flag(error.field)}'")
+
+
+def shared(*groups: list[Spec], device: bool = True, device_all: bool = False, quiet: bool = True) -> Callable:
+    """Add ``groups`` of options (``PICTURE``, ``VIDEO``, ``READ``), ``-q`` and ``--device`` to a
+    command; it is called with ``options`` (when PICTURE is among them), ``read``, ``quiet`` and
+    ``device`` instead of the separate flags."""
+    specs = [spec for group in groups for spec in group]
+    extra = ([_device(device_all)] if device else []) + ([QUIET] if quiet else [])
+
+    def decorate(f: Callable) -> Callable:
+        names = [_dest(decls) for decls, _ in specs]
+
+        @functools.wraps(f)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            values = {name: kwargs.pop(name) for name in names}
+            read_fields = {k: values.pop(k) for k in [f.name for f in dataclasses.fields(ReadOptions)] if k in values}
+            try:
+                kwargs["read"] = ReadOptions(**read_fields)
+                if "size" in values:
+                    values["width"], values["height"] = values.pop("size")
+                    values["msaa"] = int(values["msaa"])
+                    kwargs["options"] = RenderOptions(**values)
+            except OptionError as e:
+                raise usage(e) from None
+            return f(*args, **kwargs)
+
+        for decls, attrs in reversed(specs + extra):
+            wrapper = click.option(*decls, **attrs)(wrapper)
+        return wrapper
+
+    return decorate
+
+
+def explicit_fields(ctx: click.Context) -> set[str]:
+    """The option fields given on the command line rather than by default (``--size`` is width
+    and height)."""
+    given = {name for name in ctx.params if ctx.get_parameter_source(name) is click.core.ParameterSource.COMMANDLINE}
+    return given - {"size"} | ({"width", "height"} if "size" in given else set())

@@ -1,0 +1,73 @@
+"""What one output frame is, as plain data: the renderer draws a ``Frame`` and knows nothing
+else of clips, cameras or options. No GL here; a ``Scene`` makes these (``Scene.frame``).
+
+A frame is tiles (views, each with its camera, its figures' capsule rows and its floor) and
+labels. Coordinates are the scene's: the up axis is +Y or +Z, lengths in file units.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .camera import Camera
+
+ROW = 12  # float32s per capsule instance: a.xyz, radius, b.xyz, depth bias, r, g, b, 1
+
+
+@dataclass(frozen=True)
+class Stage:
+    """What stays the same for a whole render in one tile: colours, the floor, the scale."""
+
+    background: tuple[float, float, float]
+    up: tuple[float, float, float]
+    ground: float  # floor height along ``up``
+    spacing: float  # grid step
+    size: float  # figure size: shadow softness, fog reach
+    min_px: float = 0.0  # thinnest drawn radius in pixels (sticks stay visible when small)
+    bones: bool = True  # bones cast the shadows (the balls on them add nothing but cost)
+
+
+@dataclass(frozen=True, eq=False)
+class Tile:
+    """One view in the frame: where it sits (x, y from the top, width, height, in pixels), its
+    camera, its capsule rows (M, ROW) float32 sorted back to front, the floor point where the
+    fog is thinnest and the fog's radius there, and its stage."""
+
+    viewport: tuple[int, int, int, int]
+    camera: Camera
+    rows: np.ndarray
+    centre: tuple[float, float, float]
+    fade: float
+    stage: Stage
+
+
+@dataclass(frozen=True, eq=False)
+class Label:
+    """Text coverage (h, w) float32 with its top-left corner at (x, y) in frame pixels."""
+
+    mask: np.ndarray
+    x: int
+    y: int
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    shadow: int = 1  # drop-shadow offset in pixels
+
+    @property
+    def rect(self) -> tuple[int, int, int, int]:
+        """(x0, y0, x1, y1): the pixels the label and its shadow may touch."""
+        h, w = self.mask.shape
+        return self.x, self.y, self.x + w + self.shadow, self.y + h + self.shadow
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """Output frame ``index`` of a render: ``width`` x ``height`` pixels, ``msaa`` samples (0:
+    the impostors' own anti-aliasing only), its tiles and labels."""
+
+    index: int
+    width: int
+    height: int
+    msaa: int
+    tiles: tuple[Tile, ...]
+    labels: tuple[Label, ...] = ()

@@ -1,0 +1,173 @@
+"""The only package with GL state: a ``Renderer`` draws ``frame.Frame`` descriptions through
+one standalone EGL context and reads the pixels back.
+
+    platform     the EGL/GL libraries, the device list, the context
+    passes       the shader programs and one draw method per thing drawn
+    background   the cached floor and grid, and each frame's footprint to restore
+    readback     RGBA, or yuv420p converted on the GPU
+
+A frame is a handful of draw calls whatever the joint count, per tile: the background restored
+where the last frame drew and this one will, the shadows, the figure, then the labels.
+"""
+
+from __future__ import annotations
+
+import threading
+
+from .. import signals
+from ..errors import OptionError
+from ..frame import Frame
+from .background import Background, clip_rect, footprint, union
+from .passes import Passes
+from .platform import create_context, default_device, device_count
+from .readback import Readback, yuv_possible
+
+__all__ = ["Renderer", "device_count", "yuv_possible"]
+
+_current = threading.local()  # the Renderer whose context this thread's GL calls go to
+
+
+class Renderer:
+    """Owns a GL context; draws ``Frame``s and reads them back. A pyrender-style lifecycle:
+    create one per process and reuse it for every clip and size (``draw`` resizes to each
+    frame's own size), then ``release`` it or use it as a context manager.
+
+    ``device``: an index into the EGL devices (``device_count()``); None takes the
+    ``BVHRENDER_DEVICE`` variable, else EGL's default.
+    """
+
+    def __init__(self, width: int = 1280, height: int = 720, msaa: int = 0, *, device: int | None = None):
+        self.device = default_device() if device is None else device
+        self.ctx = None
+        try:
+            # A stop signal raised inside the driver's start-up or a shader's compilation (Python
+            # callbacks under C) once crashed the process: it waits until they are done.
+            with signals.deferred():
+                self.ctx = create_context(self.device)
+                _current.renderer = self
+                self.renderer = self.ctx.info.get("GL_RENDERER", "OpenGL")
+                self.max_samples = int(self.ctx.max_samples)
+                self._passes = Passes(self.ctx)
+                self.width = self.height = self.msaa = 0
+                self._targets: list = []
+                self._background: Background | None = None
+                self._readback: Readback | None = None
+                self.resize(width, height, msaa)
+        except BaseException:
+            self.release()
+            raise
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def _use(self) -> None:
+        """Make this renderer's context the thread's current one (another Renderer, or a
+        render that made and released its own, may have taken over)."""
+        if getattr(_current, "renderer", None) is not self:
+            self.ctx.__enter__()  # makes it current; there is nothing to return to
+            _current.renderer = self
+
+    def resize(self, width: int, height: int, msaa: int | None = None) -> None:
+        """Frames of a new size (and sample count); a no-op when nothing changes. ``msaa``
+        beyond what this OpenGL supports is an ``OptionError`` (before any frame is drawn)."""
+        msaa = self.msaa if msaa is None else msaa
+        if (width, height, msaa) == (self.width, self.height, self.msaa):
+            return
+        self._use()
+        if msaa not in (0, 2, 4, 8):
+            raise OptionError("msaa", f"must be 0, 2, 4 or 8, got {msaa}")
+        if msaa > self.max_samples:
+            raise OptionError("msaa", f"{msaa} samples asked, but {self.renderer} supports at most "
+                                      f"{self.max_samples}")
+        self._free_targets()
+        ctx, size = self.ctx, (width, height)
+        import moderngl
+
+        self._color = ctx.texture(size, 4)
+        self._color.filter = (moderngl.LINEAR, moderngl.LINEAR)  # the yuv pass averages 2x2 blocks
+        self._depth = ctx.depth_renderbuffer(size)
+        self._fbo = ctx.framebuffer([self._color], self._depth)
+        self._targets = [self._fbo, self._color, self._depth]
+        self._draw_fbo = self._fbo
+        if msaa:
+            ms_color = ctx.renderbuffer(size, 4, samples=msaa)
+            ms_depth = ctx.depth_renderbuffer(size, samples=msaa)
+            self._draw_fbo = ctx.framebuffer([ms_color], ms_depth)
+            self._resolve_fbo = ctx.framebuffer([self._color])
+            self._targets += [self._draw_fbo, self._resolve_fbo, ms_color, ms_depth]
+        self._background = Background(ctx, self._passes, width, height)
+        self._readback = Readback(ctx, self._passes, self._color, width, height)
+        self.width, self.height, self.msaa = width, height, msaa
+
+    @property
+    def yuv_ok(self) -> bool:
+        """Whether ``yuv420p`` works at this size (a width divisible by 8, an even height)."""
+        return yuv_possible(self.width, self.height)
+
+    def _free_targets(self) -> None:
+        for part in (self._background, self._readback):
+            if part is not None:
+                part.release()
+        for obj in self._targets:
+            obj.release()
+        self._targets, self._background, self._readback = [], None, None
+
+    def release(self) -> None:
+        """Free every GL object and the context."""
+        if self.ctx is None:
+            return
+        with signals.deferred():  # the driver's clean-up runs Python finalisers under C
+            self._use()
+            self.ctx.release()
+            self.ctx = None
+            _current.renderer = None
+
+    def __enter__(self) -> Renderer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+    # -- drawing -----------------------------------------------------------------------------
+    def draw(self, frame: Frame) -> None:
+        """Draw one frame, reusing whatever of the cached background its cameras allow."""
+        self._use()
+        self.resize(frame.width, frame.height, frame.msaa)
+        w, h = self.width, self.height
+        rects = [footprint(t) for t in frame.tiles]
+        labels = [(lab, clip_rect(lab.rect, w, h)) for lab in frame.labels if lab.mask.size]
+        drawn = None
+        for rect in rects + [r for _, r in labels]:
+            drawn = union(drawn, rect)
+        restore = self._background.update(frame, drawn)
+        self.ctx.enable_only(self._passes.gl.DEPTH_TEST)
+        self.ctx.depth_func = "1"  # the restore writes the far plane's depth wherever it draws
+        self._draw_fbo.use()
+        self._background.restore(self._draw_fbo, restore, multisampled=bool(self.msaa))
+        self._readback.changed(union(restore, drawn))
+        for t, rect in zip(frame.tiles, rects):
+            if rect is not None:
+                self._passes.figure(t, rect, self._background.texture)
+        self.ctx.scissor = None
+        self.ctx.viewport = (0, 0, w, h)
+        for lab, rect in labels:
+            if rect is not None:
+                self._passes.label(lab, rect)
+        if self.msaa:
+            self.ctx.copy_framebuffer(self._resolve_fbo, self._draw_fbo)
+
+    # -- readback ----------------------------------------------------------------------------
+    def rgba(self):
+        """The frame as (H, W, 4) uint8, top row first, in a buffer reused by the next call."""
+        self._use()
+        return self._readback.rgba(self._fbo)
+
+    def rgb(self):
+        """The frame as a new (H, W, 3) uint8 array."""
+        import numpy as np
+
+        return np.ascontiguousarray(self.rgba()[:, :, :3])
+
+    def yuv420p(self):
+        """The frame as yuv420p bytes (``yuv.py``), converted on the GPU for only the pixels that
+        changed since the last call, in a buffer reused by the next call."""
+        self._use()
+        return self._readback.yuv420p()

@@ -1,0 +1,167 @@
+"""The background cache: what makes a still camera cost almost nothing but the figure.
+
+Two cached images of the frame: the *base* (sky and fogged floor), redrawn only when a camera
+turns or a floor changes (a follow camera only slides along the floor, taking its fog with it,
+so it never does), and the *background* (the base with its grid lines), redrawn only when a
+camera moves, over just the rows the floor covers. Each frame then copies back only the
+rectangle the figure touched last frame or touches now: its *footprint*, every capsule end
+projected with its radius and its shadow's reach on the floor.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..frame import Frame, Tile
+from .passes import SHADOW_BASE, SHADOW_HEIGHT, SHADOW_SPREAD, Passes, box, floor_axes, grid_reach
+
+Rect = tuple[int, int, int, int]  # x0, y0, x1, y1 in frame pixels, top-left origin
+
+
+def union(a: Rect | None, b: Rect | None) -> Rect | None:
+    if a is None:
+        return b
+    if b is None:
+        return a
+    return (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+
+
+def clip_rect(rect, width: int, height: int) -> Rect | None:
+    """``rect`` (floats allowed) cut to the frame, in whole pixels; None when nothing is left."""
+    x0, y0, x1, y1 = rect
+    x0, y0 = max(0, int(x0)), max(0, int(y0))
+    x1, y1 = min(width, int(np.ceil(x1))), min(height, int(np.ceil(y1)))
+    return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
+
+
+def shadow_reach(radius: np.ndarray, height: np.ndarray, size: float) -> np.ndarray:
+    """How far from its axis a capsule's shadow reaches on the floor (shaders/shadow_reach.glsl)."""
+    return radius + SHADOW_SPREAD * np.clip(height, 0, SHADOW_HEIGHT * size) + SHADOW_BASE * size
+
+
+_ENDS = [0, 1, 2, 4, 5, 6]  # a.xyz and b.xyz of a capsule row
+
+
+def footprint(t: Tile) -> Rect | None:
+    """The frame pixels the tile's figure and its shadows may touch, a few pixels wider for the
+    soft edges, cut to the tile; the whole tile when a capsule comes near the camera. (Once a
+    frame, so written as few NumPy calls as the maths allows.)"""
+    rows = t.rows
+    if not len(rows):
+        return None
+    x, y, w, h = t.viewport
+    cam, stage = t.camera, t.stage
+    up = np.asarray(stage.up)
+    ends = rows[:, _ENDS].reshape(-1, 3)  # a0, b0, a1, b1, ...
+    radius = np.repeat(rows[:, 3], 2)
+    height = ends @ up - stage.ground
+    low = height < SHADOW_HEIGHT * stage.size  # higher parts cast no shadow
+    points = np.concatenate([ends, ends[low] - np.multiply.outer(height[low], up)])
+    reach = np.concatenate([radius, shadow_reach(radius[low], height[low], stage.size)])
+    view, proj = cam.view(), cam.projection()
+    p = points @ view[:3, :3].T + view[:3, 3]
+    depth = -p[:, 2]
+    if (depth - reach <= cam.near).any():
+        return clip_rect((x, y, x + w, y + h), x + w, y + h)
+    extent = reach * (abs(proj[1, 1]) * h / 2 * 1.15) / (depth - reach) + 3
+    px = (proj[0, 0] * p[:, 0] / depth + 1) * (w / 2)
+    py = (proj[1, 1] * p[:, 1] / depth + 1) * (h / 2)
+    lo = x + (px - extent).min(), y + (py - extent).min()
+    hi = x + (px + extent).max(), y + (py + extent).max()
+    return clip_rect((max(x, lo[0]), max(y, lo[1]), min(x + w, hi[0]), min(y + h, hi[1])), x + w, y + h)
+
+
+def _same_base(a, b) -> bool:
+    """Whether two frames' base keys match; a camera shifted along the floor gets a rotation and
+    an offset from the centre a few ulps off, which must not redraw the base."""
+    return b is not None and len(a) == len(b) and all(
+        x[:3] == y[:3] and np.allclose(x[3], y[3], rtol=0, atol=1e-9) for x, y in zip(a, b))
+
+
+class Background:
+    """The two cached images of one frame size, and what of them each frame must restore."""
+
+    def __init__(self, ctx, passes: Passes, width: int, height: int):
+        self.ctx, self.passes = ctx, passes
+        self.width, self.height = width, height
+        self._base_tex = ctx.texture((width, height), 4)
+        self._base_fbo = ctx.framebuffer([self._base_tex])
+        self.texture = ctx.texture((width, height), 4)  # what frames are restored from
+        self._fbo = ctx.framebuffer([self.texture])
+        self._base_key = self._grid_key = None
+        self._floor_rect: Rect | None = None  # where grid lines may lie: the rows the floor covers
+        self._last: Rect | None = None  # what the last frame drew over the background
+        self._views: list | None = None  # the last frame's cameras and floors
+
+    def release(self) -> None:
+        for obj in (self._base_fbo, self._base_tex, self._fbo, self.texture):
+            obj.release()
+
+    def update(self, frame: Frame, drawn: Rect | None) -> Rect | None:
+        """Bring the caches up to date for ``frame``, whose figures and labels will cover
+        ``drawn``; the rectangle of the frame to restore from ``texture`` before drawing them."""
+        tiles = frame.tiles
+        views = [(t.camera, t.stage, t.viewport, t.fade, t.centre) for t in tiles]
+        if self._views is not None and len(views) == len(self._views) and all(
+                a[0] is b[0] and a[1:] == b[1:] for a, b in zip(views, self._views)):
+            restore, self._last = self._last, drawn  # the very cameras of the last frame: caches hold
+            return restore
+        self._views = views
+        base_key = [(t.stage, t.viewport, t.fade, np.concatenate([
+            t.camera.view()[:3, :3].ravel(), t.camera.projection().ravel(),
+            (t.camera.eye - np.asarray(t.centre)) / t.fade])) for t in tiles]
+        grid_key = [tuple(t.centre) for t in tiles]
+        restore = self._last
+        full = (0, 0, self.width, self.height)
+        if not _same_base(base_key, self._base_key):
+            self.ctx.enable_only(0)
+            self._base_fbo.use()
+            for t in tiles:
+                self.passes.ground(t)
+            self._base_key, self._grid_key = base_key, None
+            self._floor_rect = None
+            for t in tiles:
+                self._floor_rect = union(self._floor_rect, self._floor_rows(t))
+            restore = full
+        if self._grid_key != grid_key:
+            self.ctx.enable_only(0)
+            refresh = full if restore == full else self._floor_rect
+            self.ctx.scissor = (0, 0, 0, 0) if refresh is None else box(refresh)
+            self.ctx.copy_framebuffer(self._fbo, self._base_fbo)
+            self._fbo.use()
+            for t in tiles:
+                self.passes.grid(t)
+            self._grid_key = grid_key
+            restore = union(restore, self._floor_rect)
+        self._last = drawn
+        return restore
+
+    def restore(self, target, rect: Rect | None, multisampled: bool) -> None:
+        """The background back over ``rect`` of ``target``, depth reset: a scissored clear and
+        blit (a memory copy, ~8x cheaper than a shader), or with multisampling, which cannot
+        take a blit from a single-sample image, a far-plane triangle reading the cache."""
+        if rect is None:
+            return
+        self.ctx.viewport = (0, 0, self.width, self.height)
+        self.ctx.scissor = box(rect)
+        if multisampled:
+            self.passes.restore(self.texture)
+        else:
+            target.clear(depth=1.0, viewport=box(rect))
+            self.ctx.copy_framebuffer(target, self._fbo)
+        self.ctx.scissor = None
+
+    def _floor_rows(self, t: Tile) -> Rect | None:
+        """The tile's rows below the top of its grid (the fogged disk's far edge)."""
+        x, y, tw, th = t.viewport
+        cam, stage = t.camera, t.stage
+        if float(np.dot(cam.eye, stage.up)) <= stage.ground:
+            return None
+        axis_u, axis_v = floor_axes(stage.up)
+        angle = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+        circle = np.outer(np.cos(angle), axis_u) + np.outer(np.sin(angle), axis_v)
+        ring = np.asarray(t.centre) + grid_reach(t) * circle
+        px = cam.project(ring, tw, th)
+        ahead = px[:, 2] > 0
+        top = float(px[ahead, 1].min()) - 3 if ahead.any() else 0.0  # the far edge is ahead
+        return clip_rect((x, y + max(top, 0.0), x + tw, y + th), self.width, self.height)

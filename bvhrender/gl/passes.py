@@ -1,0 +1,267 @@
+"""The draw passes: the shader programs and one method per thing drawn (the fogged floor, its
+grid, the shadows and figure of a tile, a label), each drawing into whatever framebuffer is
+bound, inside the scissor box it is given.
+
+- floor: a full-screen triangle ray-casting the floor plane, fogged around the tile's centre;
+- grid: thin instanced quads, one per grid line, filtered by their pixel width (grid.vert.glsl);
+- shadows: one instanced draw of soft quads on the floor, each writing the cached floor darkened,
+  MIN-blended so the darkest wins and overlaps never darken twice;
+- figure: one instanced draw of ray-cast capsule impostors sorted back to front, exact depth,
+  anti-aliased edges from the distance to the silhouette (no multisampling needed);
+- label: one small texture each.
+
+(The yuv420p conversion's program lives here too; ``readback`` draws it.)
+"""
+
+from __future__ import annotations
+
+import re
+from importlib import resources
+
+import numpy as np
+
+from .. import yuv
+from ..errors import RenderError
+from ..frame import ROW, Label, Tile
+
+# Soft shadows straight down: parts higher than SHADOW_HEIGHT x figure size cast none, and a
+# shadow reaches further from its capsule the higher it is (shaders/shadow_reach.glsl).
+SHADOW_HEIGHT = 0.35
+SHADOW_SPREAD = 0.30
+SHADOW_BASE = 0.02
+SHADOW_STRENGTH = 0.55
+LIGHT = np.array([-0.45, 0.75, 0.55]) / np.linalg.norm([-0.45, 0.75, 0.55])  # in camera space
+
+_INCLUDE = re.compile(r'^#include "([\w.]+)"$', re.MULTILINE)
+
+
+def shader_source(name: str) -> str:
+    """A shader from the package, with its ``#include "file"`` lines replaced by those files."""
+    text = resources.files("bvhrender").joinpath("shaders", name).read_text()
+    return _INCLUDE.sub(lambda m: shader_source(m.group(1)), text)
+
+
+def matrix_bytes(m: np.ndarray) -> bytes:
+    """A row-major NumPy matrix as the column-major float32 bytes GLSL expects."""
+    return np.ascontiguousarray(np.asarray(m, np.float32).T).tobytes()
+
+
+def floor_axes(up) -> tuple[np.ndarray, np.ndarray]:
+    """Two orthonormal axes spanning the floor, in a fixed order (the grid's u and v)."""
+    up = np.asarray(up, float)
+    axis_u = np.cross(up, [1.0, 0.0, 0.0] if abs(up[0]) < 0.9 else [0.0, 1.0, 0.0])
+    axis_u /= np.linalg.norm(axis_u)
+    return axis_u, np.cross(up, axis_u)
+
+
+def grid_reach(t: Tile) -> float:
+    """How far from the fog centre grid lines are drawn: beyond it the fog (exp(-6.25)) hides them."""
+    return 2.5 * t.fade
+
+
+def floor_colours(bg: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Floor and grid-line colours a step lighter than a dark background (darker than a light one)."""
+    bg = np.asarray(bg, float)
+    step = 1.0 if bg @ (0.299, 0.587, 0.114) < 0.5 else -1.0
+    return np.clip(bg + step * 0.045, 0, 1), np.clip(bg + step * 0.17, 0, 1)
+
+
+def box(rect: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
+    """(x0, y0, x1, y1) as the (x, y, width, height) box GL's scissor and viewport take."""
+    return rect[0], rect[1], rect[2] - rect[0], rect[3] - rect[1]
+
+
+class Passes:
+    """The programs of one context and the buffers they draw from."""
+
+    def __init__(self, ctx):
+        import moderngl
+
+        self.ctx, self.gl = ctx, moderngl
+        self.programs = {
+            "ground": self._program("fullscreen.vert.glsl", "ground.frag.glsl"),
+            "grid": self._program("grid.vert.glsl", "grid.frag.glsl"),
+            "restore": self._program("fullscreen.vert.glsl", "restore.frag.glsl"),
+            "label": self._program("fullscreen.vert.glsl", "label.frag.glsl"),
+            "shadow": self._program("shadow.vert.glsl", "shadow.frag.glsl"),
+            "impostor": self._program("impostor.vert.glsl", "impostor.frag.glsl"),
+            "yuv": self._program("yuv.vert.glsl", "yuv.frag.glsl"),
+        }
+        self.full = {k: ctx.vertex_array(self.programs[k], []) for k in ("ground", "grid", "restore", "label")}
+        shadow = self.programs["shadow"]
+        shadow["u_shadow"] = (SHADOW_HEIGHT, SHADOW_SPREAD, SHADOW_BASE)
+        shadow["u_strength"] = SHADOW_STRENGTH
+        self.programs["impostor"]["u_light"] = tuple(LIGHT)
+        for name, row in zip(("u_y", "u_u", "u_v"), yuv.MATRIX):  # yuv.py's conversion, bytes in 0..1
+            self.programs["yuv"][name] = tuple(row)
+        self.programs["yuv"]["u_offset"] = tuple(yuv.OFFSET / 255.0)
+        self._capacity = 0
+        self._instances = None
+        self._instance_vaos: dict = {}
+        self._label_tex = None
+        self._figure_key: tuple | None = None  # the camera and stage the figure uniforms hold
+
+    def _program(self, vert: str, frag: str):
+        try:
+            return self.ctx.program(vertex_shader=shader_source(vert), fragment_shader=shader_source(frag))
+        except Exception as e:
+            raise RenderError(f"shader {vert}/{frag} does not compile: {' '.join(str(e).split())}") from None
+
+    # -- the floor -----------------------------------------------------------------------------
+    def _floor_uniforms(self, p, t: Tile) -> None:
+        """The uniforms ground and grid share: camera, floor plane, colours."""
+        cam, stage = t.camera, t.stage
+        proj = cam.projection()
+        axis_u, axis_v = floor_axes(stage.up)
+        floor, line = floor_colours(stage.background)
+        values = {"u_viewport": tuple(float(v) for v in t.viewport), "u_proj": (proj[0, 0], proj[1, 1]),
+                  "u_eye": tuple(cam.eye), "u_up": tuple(stage.up), "u_axis_u": tuple(axis_u),
+                  "u_axis_v": tuple(axis_v), "u_ground": stage.ground, "u_centre": tuple(t.centre),
+                  "u_fade": t.fade, "u_spacing": stage.spacing, "u_bg": tuple(stage.background),
+                  "u_floor": tuple(floor), "u_line": tuple(line)}
+        for name, value in values.items():
+            if name in p:
+                p[name] = value
+        p["u_cam_rot"].write(matrix_bytes(cam.view()[:3, :3].T))
+
+    def ground(self, t: Tile) -> None:
+        """The sky and the fogged floor over the whole tile."""
+        p = self.programs["ground"]
+        self._floor_uniforms(p, t)
+        self.ctx.viewport = t.viewport
+        self.ctx.scissor = t.viewport
+        self.full["ground"].render(vertices=3)
+        self.ctx.scissor = None
+
+    def grid(self, t: Tile) -> None:
+        """The grid lines over the floor, one instanced draw of quads (see grid.vert.glsl)."""
+        gl, ctx = self.gl, self.ctx
+        cam, stage = t.camera, t.stage
+        if float(np.dot(cam.eye, stage.up)) <= stage.ground:
+            return
+        view, proj = cam.view(), cam.projection()
+        p = self.programs["grid"]
+        self._floor_uniforms(p, t)
+        axis_u, axis_v = floor_axes(stage.up)
+        centre = np.asarray(t.centre, float)
+        forward = -view[2, :3]  # depth of a point: forward . (p - eye)
+        reach = grid_reach(t)
+        focal = abs(proj[1, 1]) * t.viewport[3] / 2
+        p["u_view_proj"].write(matrix_bytes(proj @ view))
+        p["u_phase"] = tuple(np.mod([centre @ axis_u, centre @ axis_v], stage.spacing))
+        count = 2 * int(np.ceil(reach / stage.spacing)) + 2
+        p["u_count"] = count
+        p["u_reach"] = reach
+        p["u_depth"] = (float(forward @ (centre - cam.eye)), float(forward @ axis_u), float(forward @ axis_v))
+        # Nearer than a hair the floor is far off screen; farther than 0.45 grid cells a pixel
+        # (at best) grid.frag.glsl has faded the lines out.
+        p["u_depth_range"] = (1e-3 * cam.near, 0.47 * stage.spacing * focal)
+        floor, line = floor_colours(stage.background)
+        ctx.enable_only(gl.BLEND)
+        ctx.blend_equation = gl.MAX if line.sum() >= floor.sum() else gl.MIN
+        ctx.viewport = t.viewport
+        ctx.scissor = t.viewport
+        self.full["grid"].render(gl.TRIANGLE_STRIP, vertices=4, instances=2 * count)
+        ctx.blend_equation = gl.FUNC_ADD
+        ctx.enable_only(0)
+        ctx.scissor = None
+
+    def restore(self, background) -> None:
+        """The texture ``background`` over the scissor box, at the far plane (the restore for
+        multisampled targets, which cannot take a blit from a single-sample image)."""
+        background.use(0)
+        self.programs["restore"]["u_background"] = 0
+        self.full["restore"].render(vertices=3)
+
+    # -- the figure ----------------------------------------------------------------------------
+    def _upload(self, rows: np.ndarray) -> None:
+        """Instance rows into the reused buffer (grown on demand)."""
+        if len(rows) > self._capacity:
+            if self._instances is not None:
+                self._instances.release()
+                for vao in self._instance_vaos.values():
+                    vao.release()
+            self._capacity = max(64, 2 * len(rows))
+            self._instances = self.ctx.buffer(reserve=self._capacity * ROW * 4, dynamic=True)
+            self._instance_vaos = {
+                "shadow": self.ctx.vertex_array(self.programs["shadow"],
+                                                [(self._instances, "4f 4f 16x/i", "in_a", "in_b")]),
+                "impostor": self.ctx.vertex_array(self.programs["impostor"],
+                                                  [(self._instances, "4f 4f 4f/i", "in_a", "in_b", "in_color")]),
+            }
+        self._instances.write(np.ascontiguousarray(rows, np.float32))
+
+    def figure(self, t: Tile, rect: tuple[int, int, int, int], background) -> None:
+        """The tile's shadows (the floor from ``background`` darkened) and capsules, in ``rect``."""
+        gl, ctx = self.gl, self.ctx
+        self._upload(t.rows)
+        self._figure_uniforms(t)
+        ctx.viewport = t.viewport
+        ctx.scissor = box(rect)
+        n = len(t.rows)
+
+        ctx.disable(gl.DEPTH_TEST)
+        ctx.enable(gl.BLEND)
+        ctx.blend_equation = gl.MIN
+        background.use(0)
+        self._instance_vaos["shadow"].render(gl.TRIANGLE_STRIP, vertices=4, instances=n)
+
+        ctx.enable(gl.DEPTH_TEST)
+        ctx.depth_func = "<"
+        ctx.blend_equation = gl.FUNC_ADD
+        ctx.blend_func = gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA, gl.ONE, gl.ONE_MINUS_SRC_ALPHA
+        self._instance_vaos["impostor"].render(gl.TRIANGLE_STRIP, vertices=4, instances=n)
+        ctx.disable(gl.BLEND)
+        ctx.scissor = None
+
+    def _figure_uniforms(self, t: Tile) -> None:
+        """The shadow and impostor programs' uniforms for this tile's camera and stage; skipped
+        when the last figure drawn had the very same (a still camera: every frame of a clip)."""
+        key = (t.camera, t.stage, t.viewport)
+        if self._figure_key is not None and key[0] is self._figure_key[0] and key[1:] == self._figure_key[1:]:
+            return
+        self._figure_key = key
+        cam, stage = t.camera, t.stage
+        view, proj = cam.view(), cam.projection()
+        s = self.programs["shadow"]
+        s["u_background"] = 0
+        s["u_view_proj"].write(matrix_bytes(proj @ view))
+        s["u_up"] = tuple(stage.up)
+        s["u_ground"] = stage.ground
+        s["u_size"] = stage.size
+        s["u_balls"] = int(not stage.bones)
+        p = self.programs["impostor"]
+        p["u_view"].write(matrix_bytes(view))
+        p["u_proj"] = (proj[0, 0], proj[1, 1])
+        p["u_viewport"] = tuple(float(v) for v in t.viewport)
+        p["u_near"] = cam.near
+        p["u_min_px"] = stage.min_px
+        p["u_depth"] = (proj[2, 2], proj[2, 3])
+        p["u_up_cam"] = tuple(view[:3, :3] @ np.asarray(stage.up, float))
+        p["u_bg"] = tuple(stage.background)
+        dist = float(np.linalg.norm(cam.target - cam.eye))
+        p["u_fog"] = (dist, dist + 2.5 * stage.size)
+
+    def label(self, lab: Label, rect: tuple[int, int, int, int]) -> None:
+        """One label's text, drop shadow first, blended over the frame inside ``rect``."""
+        gl, ctx = self.gl, self.ctx
+        mh, mw = lab.mask.shape
+        if self._label_tex is None or self._label_tex.size != (mw, mh):
+            if self._label_tex is not None:
+                self._label_tex.release()
+            self._label_tex = ctx.texture((mw, mh), 1)
+            self._label_tex.filter = (gl.NEAREST, gl.NEAREST)
+        self._label_tex.write(np.ascontiguousarray(np.clip(lab.mask * 255 + 0.5, 0, 255), np.uint8))
+        ctx.disable(gl.DEPTH_TEST)
+        ctx.enable(gl.BLEND)
+        ctx.blend_func = gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA
+        ctx.scissor = box(rect)
+        p = self.programs["label"]
+        self._label_tex.use(0)
+        p["u_mask"] = 0
+        p["u_origin"] = (lab.x, lab.y)
+        p["u_color"] = tuple(lab.color)
+        p["u_shadow"] = lab.shadow
+        self.full["label"].render(vertices=3)
+        ctx.disable(gl.BLEND)
+        ctx.scissor = None

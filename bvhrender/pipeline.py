@@ -1,0 +1,134 @@
+"""Clips to an output file, or to images: ``render`` and ``frames``, the public API's two ends.
+
+Both build a ``Scene`` (``scene.py``), let a ``gl.Renderer`` draw its frames and, for
+``render``, stream them to an encoder sink (``encode.py``). The output is checked before any
+work: its kind, size, rate and folder, and that it is not one of the inputs.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import signals
+from .encode import GIF_MAX_FPS, Output, open_sink
+from .errors import OutputError
+from .gl import Renderer
+from .options import ReadOptions, RenderOptions, build
+from .scene import ClipLike, Scene, load_all
+
+Progress = Callable[[int, int], None]  # progress(frames done, frames in all)
+
+
+@dataclass(frozen=True)
+class RenderStats:
+    """What a render did: frames written, wall seconds, and where."""
+
+    frames: int
+    seconds: float
+    output: str | None = None
+
+    @property
+    def fps(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else 0.0
+
+
+def _renderer(renderer: Renderer | None, options: RenderOptions, device: int | None) -> tuple[Renderer, bool]:
+    """The renderer to draw with, sized (so a bad ``msaa`` fails now), and whether it is ours."""
+    if renderer is None:
+        return Renderer(options.width, options.height, options.msaa, device=device), True
+    renderer.resize(options.width, options.height, options.msaa)
+    return renderer, False
+
+
+def frames(
+    clips: ClipLike | Sequence[ClipLike],
+    options: RenderOptions | None = None,
+    *,
+    read: ReadOptions | None = None,
+    indices: Sequence[int] | None = None,
+    renderer: Renderer | None = None,
+    device: int | None = None,
+    **fields: Any,
+) -> Iterator[np.ndarray]:
+    """Rendered frames as (H, W, 3) uint8 arrays, top row first; each array is the caller's.
+
+    ``indices``: output frame numbers to render, in that order (default all). ``renderer``: a
+    ``gl.Renderer`` to reuse (each frame sets its size, so other renders may share it).
+    ``fields``: ``RenderOptions`` and ``ReadOptions`` fields as keywords. Bad input fails here,
+    before the first frame is asked for.
+    """
+    options, read = build(options, read, fields)
+    scene = Scene(load_all(clips, read), options)
+    order = scene.check_indices(indices) if indices is not None else None
+    return _images(scene, order, *_renderer(renderer, options, device))
+
+
+def _images(scene: Scene, order, renderer: Renderer, own: bool) -> Iterator[np.ndarray]:
+    try:
+        for frame in scene.frames(order):
+            renderer.draw(frame)
+            yield renderer.rgb()
+    finally:
+        if own:
+            renderer.release()
+
+
+def render(
+    clips: ClipLike | Sequence[ClipLike],
+    output: str | os.PathLike,
+    options: RenderOptions | None = None,
+    *,
+    read: ReadOptions | None = None,
+    renderer: Renderer | None = None,
+    device: int | None = None,
+    progress: Progress | None = None,
+    **fields: Any,
+) -> RenderStats:
+    """Render ``clips`` to ``output`` (.mp4, .gif, or a PNG pattern such as ``frames/%05d.png``;
+    a single ``still.png`` takes one frame: the only one, or with ``start`` and no ``end`` the
+    frame at ``start``).
+
+    The output is checked before any work; it appears atomically when done, and on any error
+    (Ctrl-C included) an existing target is left as it was. ``progress(done, total)`` is called
+    after each frame. ``fields``: ``RenderOptions`` and ``ReadOptions`` fields as keywords.
+    """
+    started = time.perf_counter()
+    options, read = build(options, read, fields)
+    target = Output.parse(output)
+    target.check(options.width, options.height, options.fps)
+    target.check_writable()
+    sources = load_all(clips, read)
+    for clip in sources:
+        if clip.source != "<string>" and target.overwrites(clip.source):
+            raise OutputError(f"output {target.path!r} would overwrite the input {clip.source!r}")
+    scene = Scene(sources, options, max_fps=GIF_MAX_FPS if target.kind == "gif" else None)
+    order = None
+    if target.kind == "png" and not target.sequence and scene.length > 1:
+        if options.start is None or options.end is not None:
+            stem = os.path.splitext(target.path)[0]
+            raise OutputError(f"{target.path!r} is one image but the render has {scene.length} frames: use a "
+                              f"pattern such as {stem}_%05d.png, or choose the frame with start alone")
+        order = [0]
+    total = scene.length if order is None else 1
+    r, own = _renderer(renderer, options, device)
+    # yuv420p made on the GPU is the cheapest to pipe; otherwise the RGBA readback as it is
+    fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok else "rgba"
+    try:
+        with signals.deferred(), open_sink(target, options.width, options.height, scene.fps, crf=options.crf,
+                                           preset=options.preset, input_format=fmt) as sink:
+            for n, frame in enumerate(scene.frames(order), 1):
+                signals.check()  # Ctrl-C lands here, inside the sink's with: it cleans up
+                r.draw(frame)
+                sink.write(r.yuv420p() if fmt == "yuv420p" else r.rgba())
+                if progress is not None:
+                    progress(n, total)
+    finally:
+        if own:
+            r.release()
+    return RenderStats(total, time.perf_counter() - started, target.path)

@@ -1,0 +1,109 @@
+"""The GL package on its own: frames in, pixels out, through real EGL (llvmpipe here)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import bvhrender
+from bvhrender import gl, yuv
+from bvhrender.errors import OptionError, RenderError
+from bvhrender.gl import platform
+from bvhrender.gl.background import footprint
+from bvhrender.options import RenderOptions
+
+from conftest import WALK, ZOMBIE
+
+SMALL = RenderOptions(width=160, height=120)
+
+
+def test_gpu_yuv_matches_the_reference_conversion(walk, renderer):
+    scene = bvhrender.prepare(walk, SMALL, label=True)
+    for k in (0, 10, 60):
+        renderer.draw(scene.frame(k))
+        got = renderer.yuv420p().astype(int)
+        assert np.abs(got - yuv.from_rgb(renderer.rgba())).max() <= 1
+
+
+@pytest.mark.parametrize("path, camera", [(WALK, "fit"), (ZOMBIE, "fit"), (WALK, "follow")])
+def test_everything_drawn_lies_in_the_footprint(path, camera, renderer):
+    """The footprint (the rectangle restored and converted each frame) holds every pixel the
+    figure and its shadows change: the Python bound and the shaders' reach agree."""
+    scene = bvhrender.prepare(path, SMALL, camera=camera)
+    for k in (0, scene.length // 2, scene.length - 1):
+        frame = scene.frame(k)
+        renderer.draw(frame)
+        with_figure = renderer.rgb().astype(int)
+        empty = dataclasses.replace(frame.tiles[0], rows=frame.tiles[0].rows[:0])
+        renderer.draw(dataclasses.replace(frame, tiles=(empty,)))
+        changed = np.abs(with_figure - renderer.rgb()).max(axis=2) > 0
+        x0, y0, x1, y1 = footprint(frame.tiles[0])
+        inside = np.zeros_like(changed)
+        inside[y0:y1, x0:x1] = True
+        assert changed.any() and not (changed & ~inside).any(), k
+        assert (x1 - x0) * (y1 - y0) < 0.8 * changed.size  # and it is a bound, not the frame
+
+
+def test_shadows_reach_as_far_as_the_bound_says(walk, renderer):
+    """With the bound shrunk to the capsules alone, shadow pixels fall outside it: the shadow
+    part of the footprint is needed, so the test above would catch a shader reaching further."""
+    frame = bvhrender.prepare(walk, SMALL).frame(50)
+    t = frame.tiles[0]
+    renderer.draw(frame)
+    with_figure = renderer.rgb().astype(int)
+    renderer.draw(dataclasses.replace(frame, tiles=(dataclasses.replace(t, rows=t.rows[:0]),)))
+    changed = np.abs(with_figure - renderer.rgb()).max(axis=2) > 0
+    px = t.camera.project(np.concatenate([t.rows[:, 0:3], t.rows[:, 4:7]]), 160, 120)
+    below = changed[int(px[:, 1].max()) + 3 :]  # rows under the lowest capsule end: shadow only
+    assert below.any()
+
+
+def test_missing_egl_is_one_line_naming_the_packages(monkeypatch):
+    monkeypatch.setattr(platform, "LIBEGL", "libEGL-not-here.so.1")
+    with pytest.raises(RenderError) as info:
+        gl.Renderer(64, 48)
+    message = str(info.value)
+    assert "libEGL-not-here.so.1" in message and "libegl1 libegl-mesa0 libgl1-mesa-dri" in message
+    assert "\n" not in message
+
+
+def test_devices_are_listed_and_chosen():
+    count = platform.device_count()
+    assert count >= 1  # llvmpipe is a device of its own
+    with gl.Renderer(64, 48, device=count - 1) as r:
+        assert r.device == count - 1 and r.max_samples >= 1
+    with pytest.raises(OptionError, match="no EGL device") as info:
+        gl.Renderer(64, 48, device=count)
+    assert info.value.field == "device"
+
+
+@pytest.mark.parametrize("value, ok", [("0", True), ("", True), (" 0 ", True), ("gpu", False), ("-1", False)])
+def test_the_device_variable(monkeypatch, value, ok):
+    monkeypatch.setenv(platform.DEVICE_VARIABLE, value)
+    if ok:
+        with gl.Renderer(64, 48) as r:
+            assert r.device == (None if not value.strip() else int(value))
+    else:
+        with pytest.raises(OptionError, match=platform.DEVICE_VARIABLE):
+            gl.Renderer(64, 48)
+
+
+def test_a_renderer_draws_frames_of_any_size(walk, renderer):
+    for w, h in ((96, 64), (160, 120), (96, 64)):
+        renderer.draw(bvhrender.prepare(walk, width=w, height=h).frame(3))
+        assert renderer.rgb().shape == (h, w, 3)
+
+
+def test_renderers_sharing_a_thread_each_draw_their_own_frames(walk, renderer):
+    """A render that makes (and releases) its own context, or a second Renderer, must not leave
+    the first one drawing into a context that is no longer current."""
+    frame = bvhrender.prepare(walk, SMALL).frame(20)
+    renderer.draw(frame)
+    before = renderer.rgb()
+    with gl.Renderer(96, 64) as other:
+        other.draw(bvhrender.prepare(walk, width=96, height=64).frame(20))
+        renderer.draw(frame)
+        assert other.rgb().shape == (64, 96, 3)
+    np.testing.assert_array_equal(renderer.rgb(), before)
+    renderer.draw(frame)
+    np.testing.assert_array_equal(renderer.rgb(), before)
