@@ -61,7 +61,7 @@ def parse(data: str | bytes, source: str = "<string>") -> tuple[Skeleton, np.nda
     """
     if isinstance(data, str):
         data = data.encode("utf-8", "surrogatepass")
-    return _read(io.BytesIO(data), len(data), source)
+    return read_stream(io.BytesIO(data), len(data), source)
 
 
 def parse_file(path: str | os.PathLike) -> tuple[Skeleton, np.ndarray, float]:
@@ -71,14 +71,15 @@ def parse_file(path: str | os.PathLike) -> tuple[Skeleton, np.ndarray, float]:
         with open(path, "rb") as file:
             info = os.fstat(file.fileno())
             size = info.st_size if stat.S_ISREG(info.st_mode) else None  # a pipe may never end
-            return _read(file, size, source)
+            return read_stream(file, size, source)
     except OSError as error:
         raise BVHError(f"cannot read the file: {error.strerror or error}", source) from None
 
 
-def _read(stream: BinaryIO, size: int | None, source: str) -> tuple[Skeleton, np.ndarray, float]:
-    """Read the header line by line, then stream the numbers after it; `size` is None where
-    the stream's length is unknown."""
+def read_stream(stream: BinaryIO, size: int | None, source: str) -> tuple[Skeleton, np.ndarray, float]:
+    """`parse` a binary stream, reading the header line by line, then streaming the numbers
+    after it; `size` is its length in bytes, None where that is unknown (a pipe, which may
+    never end); `source` names it in errors."""
     lines = _Lines(stream, source)
     skeleton, num_frames, frame_time = _Header(_Cursor(lines), source).parse()
     head = lines.rest()

@@ -80,25 +80,14 @@ class Scene:
     def __init__(self, clips: Clip | Sequence[Clip], options: RenderOptions | None = None, *,
                  max_fps: float | None = None):
         o = self.options = options or RenderOptions()
-        clips = [clips] if isinstance(clips, Clip) else list(clips)
-        if not clips:
-            raise OptionError("clips", "no clips to render")
-        self.clips = clips
-        for c in clips:
-            if len(c) == 0:
-                raise RenderError(f"{_where(c)}: no frames to render (Frames: 0)")
-        # The output rate: asked for, else the first clip's, within what the output can play.
-        fps = o.fps or min(max(clips[0].fps, MIN_FPS), max_fps or MAX_FPS, MAX_FPS)
-        self.timelines = [timeline.select(len(c), c.frame_time, o.start, o.end, fps, _where(c)) for c in clips]
-        self.fps = self.timelines[0].fps
-        self.length = max(t.length for t in self.timelines)
-        self.up = clips[0].up_axis() if o.up == "auto" else o.up
+        self.clips = [clips] if isinstance(clips, Clip) else list(clips)
+        self._clock(max_fps)
+        self.up = self.clips[0].up_axis() if o.up == "auto" else o.up
         self.upv = camera.UP[self.up]
         self._turns = [None if u == self.up else _TURN[(u, self.up)]
-                       for u in (c.up_axis() if o.up == "auto" else o.up for c in clips)]
+                       for u in (c.up_axis() if o.up == "auto" else o.up for c in self.clips)]
         self._origin = np.zeros(3)
-        boxes, roots, first = zip(*(self._survey(i) for i in range(len(clips))))
-        overlay = self.overlay = o.layout == "overlay" and len(clips) > 1
+        boxes, roots, first = zip(*(self._survey(i) for i in range(len(self.clips))))
         sizes = [figure.figure_size(np.median(b[:, 1] - b[:, 0], axis=0)) for b in boxes]
         lo = np.min([b[:, 0].min(axis=0) for b in boxes], axis=0)
         hi = np.max([b[:, 1].max(axis=0) for b in boxes], axis=0)
@@ -106,23 +95,42 @@ class Scene:
         boxes = [b - self._origin for b in boxes]
         roots = [r - self._origin for r in roots]
         first = [p - self._origin for p in first]
+        self.overlay = o.layout == "overlay" and len(self.clips) > 1
+        self._figures(first, sizes)
+        _check_distance(o.distance, sizes[0])
+        side = figure.sides(self.clips[0].names, self.clips[0].parents)
+        front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
+        self.views = self._layout(boxes, roots, sizes, front)
+        self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
+                              [(v.viewport, v.clips) for v in self.views], o.width, o.height,
+                              overlay=self.overlay, stamped=o.label, length=self.length)
+
+    def _clock(self, max_fps: float | None) -> None:
+        """Every clip's timeline on one output rate: asked for, else the first clip's, within
+        what the output can play (``max_fps``, then ``MAX_FPS``)."""
+        o = self.options
+        if not self.clips:
+            raise OptionError("clips", "no clips to render")
+        for c in self.clips:
+            if len(c) == 0:
+                raise RenderError(f"{_where(c)}: no frames to render (Frames: 0)")
+        fps = o.fps or min(max(self.clips[0].fps, MIN_FPS), max_fps or MAX_FPS, MAX_FPS)
+        self.timelines = [timeline.select(len(c), c.frame_time, o.start, o.end, fps, _where(c)) for c in self.clips]
+        self.fps = self.timelines[0].fps
+        self.length = max(t.length for t in self.timelines)
+
+    def _figures(self, first: list[np.ndarray], sizes: list[float]) -> None:
+        """Each clip's capsules, sized by its figure: left and right tinted, or overlaid in the
+        palette's colours (the first clip in ``color``)."""
+        o = self.options
         self.figures, self.colors = [], []
-        for i, c in enumerate(clips):
+        for i, c in enumerate(self.clips):
             side = figure.sides(c.names, c.parents)
-            color = parse_color(o.color if i == 0 or not overlay else _PALETTE[(i - 1) % len(_PALETTE)])
-            self.figures.append(figure.build_figure(c.parents, c.is_end_site, np.zeros_like(side) if overlay else side,
+            color = parse_color(o.color if i == 0 or not self.overlay else _PALETTE[(i - 1) % len(_PALETTE)])
+            self.figures.append(figure.build_figure(c.parents, c.is_end_site,
+                                                    np.zeros_like(side) if self.overlay else side,
                                                     first[i], o.style, sizes[i], color))
             self.colors.append(color)
-        side = figure.sides(clips[0].names, clips[0].parents)
-        front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
-        if o.distance is not None and not _DISTANCE[0] * sizes[0] <= o.distance <= _DISTANCE[1] * sizes[0]:
-            lo_d, hi_d = (f * sizes[0] for f in _DISTANCE)
-            raise OptionError("distance", f"{o.distance:g} is out of reach of a figure {sizes[0]:.3g} units across "
-                                          f"(use {lo_d:.3g} to {hi_d:.3g})")
-        self.views = self._layout(boxes, roots, sizes, front)
-        self._labels = Labels([c.name for c in clips], self.colors, self.timelines,
-                              [(v.viewport, v.clips) for v in self.views], o.width, o.height,
-                              overlay=overlay, stamped=o.label, length=self.length)
 
     # -- made once -----------------------------------------------------------------------------
     def _raw_positions(self, i: int, k: np.ndarray) -> np.ndarray:
@@ -230,6 +238,14 @@ class Scene:
         if len(bad):
             raise OptionError("indices", f"frame {bad[0]} is outside the render's {self.length} frames")
         return order
+
+
+def _check_distance(distance: float | None, size: float) -> None:
+    """``OptionError`` for a fixed camera distance inside the figure or so far it is a dot."""
+    if distance is not None and not _DISTANCE[0] * size <= distance <= _DISTANCE[1] * size:
+        lo, hi = (f * size for f in _DISTANCE)
+        raise OptionError("distance", f"{distance:g} is out of reach of a figure {size:.3g} units across "
+                                      f"(use {lo:.3g} to {hi:.3g})")
 
 
 def _where(clip: Clip) -> str:

@@ -511,4 +511,4 @@ def test_a_file_that_grew_after_its_size_was_taken_still_parses(tmp_path: Path) 
     path.write_text(MINI)
     for size in (len(MINI) - 12, 10):  # before the last frame was written; mid-header
         with open(path, "rb") as file:
-            assert same_parse(bvh._read(file, size, str(path)), parse(MINI))
+            assert same_parse(bvh.read_stream(file, size, str(path)), parse(MINI))

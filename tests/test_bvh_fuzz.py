@@ -168,7 +168,7 @@ def test_header_read_in_small_blocks_gives_the_same_outcome(text: str, chunk: in
 
 def parse_stream(text: str, source: str):
     """Parse as a pipe is parsed: through the same blocks, with the size unknown."""
-    return bvh._read(io.BytesIO(text.encode("utf-8", "surrogatepass")), None, source)
+    return bvh.read_stream(io.BytesIO(text.encode("utf-8", "surrogatepass")), None, source)
 
 
 @FUZZ

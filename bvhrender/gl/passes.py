@@ -35,10 +35,24 @@ LIGHT = np.array([-0.45, 0.75, 0.55]) / np.linalg.norm([-0.45, 0.75, 0.55])  # i
 _INCLUDE = re.compile(r'^#include "([\w.]+)"$', re.MULTILINE)
 
 
-def shader_source(name: str) -> str:
-    """A shader from the package, with its ``#include "file"`` lines replaced by those files."""
+def shader_source(name: str, defines: dict[str, str] | None = None) -> str:
+    """A shader from the package, with its ``#include "file"`` lines replaced by those files
+    and ``defines`` as ``#define NAME value`` lines after its ``#version``."""
     text = resources.files("bvhrender").joinpath("shaders", name).read_text()
-    return _INCLUDE.sub(lambda m: shader_source(m.group(1)), text)
+    text = _INCLUDE.sub(lambda m: shader_source(m.group(1)), text)
+    if defines:
+        version, rest = text.split("\n", 1)
+        text = "\n".join([version, *(f"#define {k} {v}" for k, v in defines.items()), rest])
+    return text
+
+
+def _vec3(values) -> str:
+    return "vec3({})".format(", ".join(repr(float(v)) for v in values))
+
+
+# yuv.py's conversion for the yuv shader, as constants the compiler folds (rgb and bytes in 0..1)
+_YUV = {"YUV_Y": _vec3(yuv.MATRIX[0]), "YUV_U": _vec3(yuv.MATRIX[1]), "YUV_V": _vec3(yuv.MATRIX[2]),
+        "YUV_OFFSET": _vec3(yuv.OFFSET / 255.0)}
 
 
 def matrix_bytes(m: np.ndarray) -> bytes:
@@ -85,25 +99,22 @@ class Passes:
             "label": self._program("fullscreen.vert.glsl", "label.frag.glsl"),
             "shadow": self._program("shadow.vert.glsl", "shadow.frag.glsl"),
             "impostor": self._program("impostor.vert.glsl", "impostor.frag.glsl"),
-            "yuv": self._program("yuv.vert.glsl", "yuv.frag.glsl"),
+            "yuv": self._program("yuv.vert.glsl", "yuv.frag.glsl", _YUV),
         }
         self.full = {k: ctx.vertex_array(self.programs[k], []) for k in ("ground", "grid", "restore", "label")}
         shadow = self.programs["shadow"]
         shadow["u_shadow"] = (SHADOW_HEIGHT, SHADOW_SPREAD, SHADOW_BASE)
         shadow["u_strength"] = SHADOW_STRENGTH
         self.programs["impostor"]["u_light"] = tuple(LIGHT)
-        for name, row in zip(("u_y", "u_u", "u_v"), yuv.MATRIX):  # yuv.py's conversion, bytes in 0..1
-            self.programs["yuv"][name] = tuple(row)
-        self.programs["yuv"]["u_offset"] = tuple(yuv.OFFSET / 255.0)
         self._capacity = 0
         self._instances = None
         self._instance_vaos: dict = {}
         self._label_tex = None
         self._figure_key: tuple | None = None  # the camera and stage the figure uniforms hold
 
-    def _program(self, vert: str, frag: str):
+    def _program(self, vert: str, frag: str, defines: dict[str, str] | None = None):
         try:
-            return self.ctx.program(vertex_shader=shader_source(vert), fragment_shader=shader_source(frag))
+            return self.ctx.program(vertex_shader=shader_source(vert), fragment_shader=shader_source(frag, defines))
         except Exception as e:
             raise RenderError(f"shader {vert}/{frag} does not compile: {' '.join(str(e).split())}") from None
 

@@ -1,22 +1,21 @@
 #version 330
-// The frame as yuv420p bytes (the matrix and offsets of yuv.py), four bytes to a texel. The
+// The frame as yuv420p bytes, four bytes to a texel (YUV_Y, YUV_U, YUV_V and YUV_OFFSET are
+// yuv.py's matrix rows and offsets, defined when the program is built: constants). The
 // target is W/4 texels wide (W a multiple of 8) and 3H/2 tall, so its memory is exactly the
 // encoder's frame: the Y plane, then U, then V. A chroma sample is the mean of its 2x2 block,
 // read as one bilinear sample at the block's centre. No integer division anywhere: a CPU
 // rasteriser cannot vectorise it.
 uniform sampler2D u_frame;   // RGBA, row 0 at the top, linear filtering
 uniform ivec2 u_size;        // W, H
-uniform vec3 u_y, u_u, u_v;  // rows of yuv.MATRIX: each byte is offset + row . rgb (rgb in 0..1)
-uniform vec3 u_offset;       // yuv.OFFSET / 255
 out vec4 f_bytes;
 
 float luma(ivec2 p) {
-    return u_offset.x + dot(texelFetch(u_frame, p, 0).rgb, u_y);
+    return YUV_OFFSET.x + dot(texelFetch(u_frame, p, 0).rgb, YUV_Y);
 }
 
 float chroma(vec2 block, bool is_v) {
     vec3 rgb = texture(u_frame, (block * 2.0 + 1.0) / vec2(u_size)).rgb;
-    return is_v ? u_offset.z + dot(rgb, u_v) : u_offset.y + dot(rgb, u_u);
+    return is_v ? YUV_OFFSET.z + dot(rgb, YUV_V) : YUV_OFFSET.y + dot(rgb, YUV_U);
 }
 
 void main() {
