@@ -32,6 +32,8 @@ def main() -> None:
     except SystemExit as e:
         # Leave without the interpreter's own exit: after a KeyboardInterrupt raised inside an
         # exec() (dataclasses make their methods so), CPython would re-kill itself with SIGINT.
+        if e.code is not None and not isinstance(e.code, int):
+            print(e.code, file=sys.stderr)
         sys.stdout.flush()
         sys.stderr.flush()
-        os._exit(e.code if isinstance(e.code, int) else 1)
+        os._exit(e.code if isinstance(e.code, int) else 0 if e.code is None else 1)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -473,11 +473,16 @@ def test_binary_file(data: bytes, line: int) -> None:
     assert (error.line, error.reason) == (line, "not a BVH text file")
 
 
-def test_huge_frame_count_fails_fast_without_allocating() -> None:
-    start = time.perf_counter()
-    error = error_of(mini("Frames: 2", "Frames: 400000000"))  # 2e9 values would be 16 GB
-    assert time.perf_counter() - start < 1
+def test_huge_frame_count_fails_without_allocating() -> None:
+    """2e9 values would be 16 GB: the array is sized by the bytes there are, not by Frames."""
+    tracemalloc.start()
+    try:
+        error = error_of(mini("Frames: 2", "Frames: 400000000"))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
     assert (error.line, error.reason) == (20, "MOTION has only 2 of 400000000 frames")
+    assert peak < 10e6
 
 
 def test_deep_nesting_is_an_error_not_a_crash() -> None:

@@ -74,14 +74,11 @@ def test_top_view_lays_a_long_path_along_the_wide_side(up):
     assert span[0] > 0.8 * 320 > span[1]
 
 
-def test_projection_has_one_convention_the_pictures_top_in_row_0():
-    """Dead code removed: no ``flip_y=False`` branch and no ``Rig.at`` (callers use base/shifted)."""
-    import inspect
-
+def test_projection_puts_the_pictures_top_in_row_0():
     rig = camera.make_rig("fit", np.array([[0.0, 0, 0], [0, 2, 0]]), "y", 4 / 3)
     cam = rig.base
-    assert list(inspect.signature(cam.projection).parameters) == []
     assert cam.projection()[1, 1] < 0  # y flipped: world up is screen up, row 0 at the top
     above, below = cam.project(np.array([cam.target + [0, 1, 0], cam.target - [0, 1, 0]]), 160, 120)
     assert above[1] < 60 < below[1]
-    assert not hasattr(camera.Rig, "at")
+    shifted = cam.shifted(np.array([1.0, 0, 0]))  # a follow camera moves eye and target together
+    np.testing.assert_allclose(shifted.project(cam.target + [1.0, 0, 0], 160, 120), cam.project(cam.target, 160, 120))
