@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import time
+import weakref
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -66,7 +67,11 @@ def frames(
     options, read = build(options, read, fields)
     scene = Scene(load_all(clips, read), options)
     order = scene.check_indices(indices) if indices is not None else None
-    return _images(scene, order, *_renderer(renderer, options, device))
+    r, own = _renderer(renderer, options, device)
+    images = _images(scene, order, r, own)
+    if own:  # an iterator dropped before its first frame never runs its clean-up
+        weakref.finalize(images, r.release)
+    return images
 
 
 def _images(scene: Scene, order, renderer: Renderer, own: bool) -> Iterator[np.ndarray]:
