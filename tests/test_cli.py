@@ -232,7 +232,7 @@ def test_a_render_stopped_after_some_frames_leaves_the_target_as_it_was(tmp_path
     assert os.listdir(tmp_path) == ["long.mp4"]
 
 
-@pytest.mark.parametrize("delay", [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5])
+@pytest.mark.parametrize("delay", [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6])
 def test_a_stop_signal_at_any_moment_of_start_up_is_exit_130_and_one_line(tmp_path, delay):
     """During imports, the GL context's creation or the shaders' compilation (where a signal
     once crashed the driver): whatever the moment, 130 and "interrupted", or a finished render
