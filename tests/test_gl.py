@@ -17,12 +17,19 @@ from conftest import WALK, ZOMBIE
 SMALL = RenderOptions(width=160, height=120)
 
 
-def test_gpu_yuv_matches_the_reference_conversion(walk, renderer):
-    scene = bvhrender.prepare(walk, SMALL, label=True)
-    for k in (0, 10, 60):
-        renderer.draw(scene.frame(k))
-        got = renderer.yuv420p().astype(int)
-        assert np.abs(got - yuv.from_rgb(renderer.rgba())).max() <= 1
+@pytest.mark.parametrize("camera, layout", [("fit", "side"), ("follow", "side"), ("follow", "overlay"),
+                                            ("fit", "overlay")])
+def test_gpu_yuv_matches_the_reference_conversion_frame_after_frame(camera, layout, renderer):
+    """Every frame of a sequence, converted only where it changed, is the reference conversion
+    of the whole frame: the MP4's pixels, with labels, floors that scroll, several clips, and one
+    renderer going on to the next render (as a batch worker's does)."""
+    for path in (WALK, ZOMBIE):
+        clips = [path] if layout == "side" else [path, path]
+        scene = bvhrender.prepare(clips, width=96, height=72, label=True, camera=camera, layout=layout, end=30)
+        for frame in scene.frames():
+            renderer.draw(frame)
+            got = renderer.yuv420p().astype(int)
+            assert np.abs(got - yuv.from_rgb(renderer.rgba())).max() <= 1, (path.name, frame.index)
 
 
 @pytest.mark.parametrize("path, camera", [(WALK, "fit"), (ZOMBIE, "fit"), (WALK, "follow")])

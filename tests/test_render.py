@@ -369,3 +369,15 @@ def test_gif_faster_than_browsers_play_is_refused_before_any_work(tmp_path):
     with pytest.raises(OptionError, match=r"GIF plays at most 50 fps") as info:
         bvhrender.render(tmp_path / "missing.bvh", out, SMALL.replace(fps=51))
     assert info.value.field == "fps" and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("camera", ["fit", "follow"])
+def test_the_mp4_shows_the_frames_rendered(tmp_path, walk, renderer, camera):
+    """Decoded, the MP4 (yuv420p made on the GPU, converted only where frames change) is the
+    rendered frames: at most a few levels of compression off, with no stale colour anywhere."""
+    opts = SMALL.replace(camera=camera, crf=0, label=True, end=40)
+    bvhrender.render(walk, tmp_path / "a.mp4", opts, renderer=renderer)
+    _, decoded = decode(tmp_path / "a.mp4")
+    for image, shown in zip(bvhrender.frames(walk, opts, renderer=renderer), decoded):
+        off = np.abs(image.astype(int) - shown).max(axis=2)
+        assert (off > 48).mean() < 0.002, (off > 48).mean()

@@ -126,9 +126,10 @@ class Background:
         if self._grid_key != grid_key:
             self.ctx.enable_only(0)
             refresh = full if restore == full else self._floor_rect
+            self._fbo.use()  # first: moderngl keeps the scissor per framebuffer, the bound one's
             self.ctx.scissor = (0, 0, 0, 0) if refresh is None else box(refresh)
             self.ctx.copy_framebuffer(self._fbo, self._base_fbo)
-            self._fbo.use()
+            self.ctx.scissor = None
             for t in tiles:
                 self.passes.grid(t)
             self._grid_key = grid_key

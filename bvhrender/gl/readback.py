@@ -79,6 +79,7 @@ class Readback:
         ctx.enable_only(0)
         self._fbo.use()
         ctx.viewport = (0, 0) + self._tex.size
+        ctx.scissor = None  # (moderngl keeps viewport and scissor per framebuffer)
         self.color.use(0)
         p = self._program
         p["u_frame"] = 0
