@@ -257,7 +257,7 @@ def sweep(folder: str | os.PathLike, pid: int | None = None) -> list[str]:
         return []
     done = []
     for name in names:
-        m = _NAME.search(name)
+        m = _NAME.search(name) if name.startswith(".") else None  # every temporary is hidden
         if not m or (pid is not None and int(m.group(3)) != pid):
             continue
         if not _is_gone(m.group(2), int(m.group(3)), int(m.group(4))):

@@ -60,7 +60,7 @@ def select(num_frames: int, frame_time: float, start: Time | None = None, end: T
     capture (``name``, as the message calls it) or an output too long to render."""
     first = 0 if start is None else start.first_frame(frame_time)
     stop = num_frames if end is None else min(end.first_frame(frame_time), num_frames)
-    length = f"{num_frames} frames, {num_frames * frame_time:.3f} s"
+    length = f"{num_frames} frame{'s' if num_frames != 1 else ''}, {num_frames * frame_time:.3f} s"
     if first >= num_frames:
         raise OptionError("start", f"{start} is past the end of {name} ({length})")
     if stop <= first:

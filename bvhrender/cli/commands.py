@@ -46,7 +46,8 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
     finally:
         bar.close()
     if not quiet:
-        click.echo(f"wrote {output}: {stats.frames} frames in {time.perf_counter() - started:.2f} s", err=True)
+        frames = f"{stats.frames} frame{'s' if stats.frames != 1 else ''}"
+        click.echo(f"wrote {output}: {frames} in {time.perf_counter() - started:.2f} s", err=True)
 
 
 @cli.command("info")
