@@ -20,6 +20,9 @@ FRONT = {"y": np.array([0.0, 0.0, 1.0]), "z": np.array([0.0, -1.0, 0.0])}
 VIEW_ANGLES = {None: (35.0, 16.0), "front": (0.0, 8.0), "side": (90.0, 8.0), "top": (0.0, 90.0)}
 FOV_Y = 30.0  # degrees: long enough a lens to keep perspective gentle
 MARGIN = 0.88  # share of the half-frame the subject may fill
+MIN_FILL = 1 / 3  # --camera auto: below this share of the frame's height the fitted view follows instead
+FOLLOW_FILL = 2 / 3  # ...and the follow camera keeps the figure about this tall
+EDGE = 0.96  # the share of the half-frame auto's follow camera lets the figure reach
 
 
 @dataclass(frozen=True, eq=False)
@@ -190,12 +193,14 @@ def make_rig(
     view: str | None = None,
     front: np.ndarray | None = None,
     track: np.ndarray | None = None,
+    margin: float = MARGIN,
 ) -> Rig:
     """The camera rig for ``--camera fit|follow|fixed``.
 
     ``points`` (K, 3) must all stay in the picture: the corners of every frame's box (padded by
     the drawn radius) for ``fit`` and ``fixed``; for ``follow`` the same relative to each frame's
     ``track`` point (F, 3), the smoothed ground path the camera rides along, so the ground scrolls.
+    ``margin``: the share of the half-frame the points may fill.
     """
     default_az, default_el = VIEW_ANGLES[view]
     el = default_el if elevation is None else elevation
@@ -211,25 +216,38 @@ def make_rig(
     framings = []
     for az in turns:
         d, screen_up = orbit(up_axis, az, el, front)
-        framings.append((*frame_points(pts, d, screen_up, aspect, distance), d, screen_up))
+        framings.append((*frame_points(pts, d, screen_up, aspect, distance, margin=margin), d, screen_up))
     target, dist, d, screen_up = min(framings, key=lambda f: f[1])
     reach = size * 4 + dist  # as far as the fogged floor is worth drawing
     cam = Camera(target + d * dist, target, screen_up, aspect, near=max(dist - size, dist * 0.02), far=dist + reach)
     return Rig(cam, np.asarray(track, float) if kind == "follow" else None)
 
 
+def screen_heights(cam: Camera, boxes: np.ndarray, shift: np.ndarray | None = None) -> np.ndarray:
+    """The share of the frame's height each frame's box (F, 2, 3) spans on screen, seen by
+    ``cam`` (moved by ``shift`` (F, 3) per frame, for a follow camera)."""
+    b = np.asarray(boxes, float)
+    if shift is not None:
+        b = b - shift[:, None, :]
+    corners = box_corners(b).reshape(len(b), 8, 3)
+    y = cam.project(corners, 1, 1)[..., 1]
+    return np.ptp(y, axis=1)
+
+
 def smooth_track(root: np.ndarray, up_axis: str, window: int) -> np.ndarray:
     """The root's ground-plane path (F, 3) smoothed by two passes of a centred moving average.
 
     Two box filters make a triangle filter: no lag (it is centred, computed ahead of time), and
-    steps and foot sway are averaged out so the camera glides. The up component is zeroed: the
+    steps and foot sway are averaged out so the camera glides. The ends are padded by the path
+    mirrored through its end points, so a figure walking on at the start or the end is not left
+    behind (holding the end pose would lag by a quarter window). The up component is zeroed: the
     camera keeps its height, only the ground scrolls.
     """
     up = UP[up_axis]
     path = root - np.outer(root @ up, up)
     half = max(1, window // 2)
     for _ in range(2):
-        padded = np.concatenate([np.repeat(path[:1], half, 0), path, np.repeat(path[-1:], half, 0)])
+        padded = np.pad(path, ((half, half), (0, 0)), mode="reflect", reflect_type="odd")
         csum = np.cumsum(np.concatenate([np.zeros((1, 3)), padded]), axis=0)
         path = (csum[2 * half + 1 :] - csum[: -2 * half - 1]) / (2 * half + 1)
     return path

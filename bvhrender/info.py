@@ -36,6 +36,7 @@ def describe(clip: Clip) -> dict[str, Any]:
     )
     lo, hi = clip.bounds()
     height = clip.figure_height()
+    camera_mode, camera_note = _default_camera(clip)
     return {
         "file": clip.source,
         "joints": len(joints),
@@ -51,10 +52,24 @@ def describe(clip: Clip) -> dict[str, Any]:
         "up_axis": clip.up_axis(),
         "figure_height": height,
         "units_guess": guess_units(height),
+        "camera": camera_mode,
+        "camera_note": camera_note,
         "position_readings": clip.position_readings,
         "names": list(sk.names),
         "parents": sk.parents.tolist(),
     }
+
+
+def _default_camera(clip: Clip) -> tuple[str | None, str | None]:
+    """The camera a default render of ``clip`` takes (``--camera auto`` decides), and why."""
+    from .errors import BVHRenderError
+    from .scene import Scene
+
+    try:
+        scene = Scene(clip)
+    except BVHRenderError:  # nothing to render (no frames): no camera either
+        return None, None
+    return scene.camera_mode, next((n for n in scene.notes if n.startswith("camera:")), None)
 
 
 def format_text(summary: dict[str, Any]) -> str:
@@ -71,6 +86,8 @@ def format_text(summary: dict[str, Any]) -> str:
         f"up axis:     {summary['up_axis'].upper()} (figure about {summary['figure_height']:.4g} units tall: "
         f"{summary['units_guess']}, if it is a person)",
     ]
+    if summary["camera"]:
+        lines.append(f"render:      {summary['camera_note']}")
     readings = summary["position_readings"]
     if readings:
         by_reading = Counter(readings.values())

@@ -22,7 +22,7 @@ import numpy as np
 from .errors import OptionError
 
 STYLES = ("bones", "points", "sticks", "points+sticks")
-CAMERAS = ("fit", "follow", "fixed")
+CAMERAS = ("auto", "fit", "follow", "fixed")
 VIEWS = ("front", "side", "top")
 UPS = ("auto", "y", "z")
 LAYOUTS = ("side", "overlay")
@@ -188,7 +188,7 @@ class RenderOptions(_Options):
     fps: float | None = None  # None: the clip's own rate
     start: Time | None = None
     end: Time | None = None
-    camera: str = "fit"
+    camera: str = "auto"  # fit when the figure stays a third of the frame tall, else follow
     azimuth: float | None = None  # degrees about the up axis; None: the view's default
     elevation: float | None = None  # degrees above the horizon
     distance: float | None = None  # file units from the target; None: fit the figure

@@ -28,11 +28,13 @@ Progress = Callable[[int, int], None]  # progress(frames done, frames in all)
 
 @dataclass(frozen=True)
 class RenderStats:
-    """What a render did: frames written, wall seconds, and where."""
+    """What a render did: frames written, wall seconds, where, and what was decided for the
+    user (``Scene.notes``: the camera ``auto`` chose, ...)."""
 
     frames: int
     seconds: float
     output: str | None = None
+    notes: tuple[str, ...] = ()
 
     @property
     def fps(self) -> float:
@@ -136,4 +138,4 @@ def render(
     finally:
         if own:
             r.release()
-    return RenderStats(total, time.perf_counter() - started, target.path)
+    return RenderStats(total, time.perf_counter() - started, target.path, tuple(scene.notes))

@@ -74,7 +74,9 @@ class Scene:
     """Everything fixed for one render of ``clips`` with ``options`` (see the module).
 
     ``max_fps`` lowers the output rate when ``options.fps`` is not given (GIF plays at most 50).
-    Bad options or clips fail here, before any frame is asked for.
+    Bad options or clips fail here, before any frame is asked for. ``camera_mode`` is the
+    camera used (``auto`` resolved to ``fit`` or ``follow``); ``notes`` say, in words, what was
+    decided for the user (the summary line prints them).
     """
 
     def __init__(self, clips: Clip | Sequence[Clip], options: RenderOptions | None = None, *,
@@ -87,6 +89,7 @@ class Scene:
         self._turns = [None if u == self.up else _TURN[(u, self.up)]
                        for u in (c.up_axis() if o.up == "auto" else o.up for c in self.clips)]
         self._origin = np.zeros(3)
+        self.notes: list[str] = []  # what was decided for the user, for the summary line
         boxes, roots, first = zip(*(self._survey(i) for i in range(len(self.clips))))
         sizes = [figure.figure_size(np.median(b[:, 1] - b[:, 0], axis=0)) for b in boxes]
         lo = np.min([b[:, 0].min(axis=0) for b in boxes], axis=0)
@@ -170,10 +173,16 @@ class Scene:
         w, h = o.width, o.height
         ports = [(k * w // len(groups), 0, (k + 1) * w // len(groups) - k * w // len(groups), h)
                  for k in range(len(groups))]
-        rigs = [self._rig(g, vp[2] / h, front, None, boxes, roots) for vp, g in zip(ports, groups)]
-        if len(groups) > 1 and max(sizes) < 2 * min(sizes):
-            far = max(float(np.linalg.norm(r.base.eye - r.base.target)) for r in rigs)
-            rigs = [self._rig(g, vp[2] / h, front, far, boxes, roots) for vp, g in zip(ports, groups)]
+        self.camera_mode = "fit" if o.camera == "auto" else o.camera
+        rigs = self._rigs(self.camera_mode, ports, groups, front, boxes, roots, sizes)
+        if o.camera == "auto":
+            fill = min(float(camera.screen_heights(r.base, boxes[i]).min()) for r, g in zip(rigs, groups) for i in g)
+            if fill < camera.MIN_FILL:
+                self.camera_mode = "follow"
+                rigs = self._auto_follow(ports, groups, front, boxes, roots, sizes)
+            why = "stays" if self.camera_mode == "fit" else "would shrink to"
+            self.notes.append(f"camera: {self.camera_mode} (auto: in the fitted view the figure {why} "
+                              f"{fill:.0%} of the frame's height)")
         views = []
         grounds = [figure.ground_height(float((b[:, 0] @ self.upv).min()), f.max_radius)
                    for b, f in zip(boxes, self.figures)]
@@ -186,19 +195,46 @@ class Scene:
             views.append(View(vp, group, rig, stage, max(2.2 * size, 0.6 * reach if rig.still else 0.0)))
         return views
 
-    def _rig(self, group, aspect: float, front, distance: float | None, boxes, roots) -> camera.Rig:
+    def _rigs(self, kind: str, ports, groups, front, boxes, roots, sizes, margin: float = camera.MARGIN,
+              distances: list[float] | None = None) -> list[camera.Rig]:
+        """One ``kind`` rig per tile, at ``distances`` if given; side by side at one distance
+        (the farthest any needs) when the figures are of one scale."""
+        h = self.options.height
+        far = distances or [None] * len(groups)
+        rigs = [self._rig(kind, g, vp[2] / h, front, d, boxes, roots, margin) for vp, g, d in zip(ports, groups, far)]
+        if len(groups) > 1 and max(sizes) < 2 * min(sizes):
+            far = max(float(np.linalg.norm(r.base.eye - r.base.target)) for r in rigs)
+            rigs = [self._rig(kind, g, vp[2] / h, front, far, boxes, roots, margin) for vp, g in zip(ports, groups)]
+        return rigs
+
+    def _auto_follow(self, ports, groups, front, boxes, roots, sizes) -> list[camera.Rig]:
+        """Follow rigs for ``--camera auto``: as close as keeps every frame inside, then moved
+        back until the figure's typical (median) height is ``camera.FOLLOW_FILL`` of the frame."""
+        rigs = self._rigs("follow", ports, groups, front, boxes, roots, sizes, camera.EDGE)
+        if self.options.distance is not None:
+            return rigs
+        distances = []
+        for rig, group in zip(rigs, groups):
+            typical = max(float(np.median(camera.screen_heights(rig.base, boxes[i], rig.track[: len(boxes[i])])))
+                          for i in group)
+            near = float(np.linalg.norm(rig.base.eye - rig.base.target))
+            distances.append(near * max(1.0, typical / camera.FOLLOW_FILL))
+        return self._rigs("follow", ports, groups, front, boxes, roots, sizes, camera.EDGE, distances)
+
+    def _rig(self, kind: str, group, aspect: float, front, distance: float | None, boxes, roots,
+             margin: float) -> camera.Rig:
         o = self.options
         held = [self._held(boxes[i]) for i in group]
         track = None
-        if o.camera == "follow":
+        if kind == "follow":
             track = camera.smooth_track(self._held(roots[group[0]]), self.up, max(3, round(self.fps)))
             held = [b - track[:, None, :] for b in held]
         pad = max(self.figures[i].max_radius for i in group)  # this tile's figures, in their units
         merged = np.concatenate([_merged(b) for b in held]) + np.array([[-pad], [pad]])
-        return camera.make_rig(o.camera, camera.box_corners(merged), self.up, aspect,
+        return camera.make_rig(kind, camera.box_corners(merged), self.up, aspect,
                                azimuth=o.azimuth, elevation=o.elevation,
                                distance=o.distance if distance is None else distance,
-                               view=o.view, front=front, track=track)
+                               view=o.view, front=front, track=track, margin=margin)
 
     def _held(self, per_frame: np.ndarray) -> np.ndarray:
         """Per-frame values extended to the output length by holding the last one."""

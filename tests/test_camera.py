@@ -59,6 +59,7 @@ def test_follow_track_has_no_lag_and_smooths_sway():
     assert np.abs(track[:, 1]).max() == 0  # the camera keeps its height
     mid = slice(60, 240)
     np.testing.assert_allclose(track[mid, 0], t[mid], atol=1e-9)  # a straight walk: no lag
+    np.testing.assert_allclose(track[:, 0], t, atol=1.5)  # not at the ends either
     assert np.abs(track[mid, 2]).max() < 0.5  # the sway is averaged out
 
 

@@ -47,7 +47,8 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
         bar.close()
     if not quiet:
         frames = f"{stats.frames} frame{'s' if stats.frames != 1 else ''}"
-        click.echo(f"wrote {output}: {frames} in {time.perf_counter() - started:.2f} s", err=True)
+        notes = "".join(f"; {note}" for note in stats.notes)
+        click.echo(f"wrote {output}: {frames} in {time.perf_counter() - started:.2f} s{notes}", err=True)
 
 
 @cli.command("info")

@@ -31,7 +31,8 @@ PICTURE: list[Spec] = [
     (("--end",), dict(type=params.TIME, default=None,
                       help="Stop before this frame number or time (seconds with 's').")),
     (("--camera",), dict(type=click.Choice(CAMERAS), default=_DEFAULTS.camera, show_default=True,
-                         help="fit: frame the whole clip; follow: track the root; "
+                         help="auto: fit, unless the figure would be under a third of the frame tall, then "
+                              "follow; fit: frame the whole clip; follow: track the root; "
                               "fixed: --azimuth/--elevation/--distance.")),
     (("--azimuth",), dict(type=float, default=None, help="Camera angle about the up axis, degrees.")),
     (("--elevation",), dict(type=float, default=None, help="Camera angle above the ground, degrees.")),
