@@ -4,7 +4,9 @@
     {"frames": [0, 50, ...], "positions": "auto", "tolerance": null,
      "options": {every RenderOptions field}}
 
-so a later check renders exactly the same way without repeating the options.
+so a later check renders exactly the same way without repeating the options, even once a
+default has changed: a field missing from an older file means the default of its day
+(``FORMER_DEFAULTS``), not today's.
 
 A stored file is read as untrusted input: every value is validated, and a bad one is a
 ``StoredError`` naming the file and what is wrong (the check fails that clip alone; ``--update``
@@ -35,6 +37,10 @@ from .timeline import MAX_FRAMES
 OPTIONS_FILE = "options.json"
 _FRAME = re.compile(r"frame_(\d+)\.png")
 _KEYS = ("frames", "positions", "tolerance", "options")
+# RenderOptions fields whose default changed, with the default they had before: a stored set
+# without the field was made before it existed or changed, so it meant the old default.
+# (A field added later with a default that keeps the old look needs no entry.)
+FORMER_DEFAULTS = {"camera": "fit"}
 
 
 class StoredError(BVHRenderError):
@@ -113,7 +119,8 @@ class Settings:
         if not isinstance(doc["frames"], list):
             raise OptionError("frames", f"must be a list of frame numbers, got {doc['frames']!r}")
         try:
-            options = RenderOptions.from_dict(doc["options"])
+            stored = doc["options"]
+            options = RenderOptions.from_dict({**FORMER_DEFAULTS, **stored} if isinstance(stored, Mapping) else stored)
         except OptionError as e:
             raise OptionError(f"options.{e.field}" if e.field != "options" else "options", e.reason) from None
         return cls(options, ReadOptions(positions=doc["positions"]), tuple(doc["frames"]), doc.get("tolerance"))

@@ -397,3 +397,28 @@ def test_command_line_refuses_a_pattern_reaching_outside(made, tmp_path):
     result = run_bvhrender("check", tmp_path / "clips", "--golden", tmp_path / "g", "--glob", "../*.bvh", "--update")
     assert_one_line_error(result, "--glob", "reaches outside", status=2)
     assert sorted(os.listdir(tmp_path)) == ["clips", "walk.bvh"]
+
+
+def test_a_field_missing_from_an_older_options_json_means_the_default_of_its_day(tmp_path):
+    stored = doc()
+    del stored["options"]["camera"]  # written before --camera auto became the default
+    (tmp_path / golden.OPTIONS_FILE).write_text(json.dumps(stored))
+    assert golden.read(tmp_path).options.camera == golden.FORMER_DEFAULTS["camera"] == "fit"
+    (tmp_path / golden.OPTIONS_FILE).write_text(json.dumps(doc()))
+    assert golden.read(tmp_path).options.camera == RenderOptions().camera == "auto"
+
+
+def test_a_golden_set_made_before_a_default_changed_still_passes(tmp_path):
+    """A long walk: today's default camera (auto) follows it, the set was made with the fitted
+    view and its options.json has no camera field."""
+    clip = write_bvh(tmp_path / "far.bvh", rows=motion(60, stride=25.0))
+    gdir = tmp_path / "g"
+    [made] = run(clip, gdir, given(camera="fit"), SIZE | {"camera"}, failures=tmp_path / "f", update=True)
+    assert made.passed, made.error
+    stored = json.loads((gdir / golden.OPTIONS_FILE).read_text())
+    del stored["options"]["camera"]
+    (gdir / golden.OPTIONS_FILE).write_text(json.dumps(stored))
+    [old] = run(clip, gdir, Settings(), set(), failures=tmp_path / "f")
+    assert old.passed, [check.format_line(old, f) for f in old.frames]
+    [today] = run(clip, gdir, given(), SIZE | {"camera"}, failures=tmp_path / "f2")  # auto: another picture
+    assert not today.passed
