@@ -16,8 +16,10 @@ import numpy as np
 
 UP = {"y": np.array([0.0, 1.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
 FRONT = {"y": np.array([0.0, 0.0, 1.0]), "z": np.array([0.0, -1.0, 0.0])}
-# (azimuth, elevation) in degrees for each --view; None is the three-quarter default.
-VIEW_ANGLES = {None: (35.0, 16.0), "front": (0.0, 8.0), "side": (90.0, 8.0), "top": (0.0, 90.0)}
+# (azimuth, elevation) in degrees for each --view; None is the three-quarter default. Azimuth
+# turns from the front towards the figure's left, so "left" (and "side") sees its left side.
+VIEW_ANGLES = {None: (35.0, 16.0), "three-quarter": (35.0, 16.0), "front": (0.0, 8.0), "back": (180.0, 8.0),
+               "left": (90.0, 8.0), "side": (90.0, 8.0), "right": (-90.0, 8.0), "top": (0.0, 90.0)}
 FOV_Y = 30.0  # degrees: long enough a lens to keep perspective gentle
 MARGIN = 0.88  # share of the half-frame the subject may fill
 MIN_FILL = 1 / 3  # --camera auto: below this share of the frame's height the fitted view follows instead
@@ -213,11 +215,11 @@ def make_rig(
     # motion along the picture's longer side (the closer framing).
     turns = (default_az, default_az + 90.0) if view == "top" and azimuth is None else (
         default_az if azimuth is None else azimuth,)
-    framings = []
-    for az in turns:
-        d, screen_up = orbit(up_axis, az, el, front)
-        framings.append((*frame_points(pts, d, screen_up, aspect, distance, margin=margin), d, screen_up))
-    target, dist, d, screen_up = min(framings, key=lambda f: f[1])
+    # the turn that frames closest, even at a given distance (then framed at that distance)
+    orbits = [orbit(up_axis, az, el, front) for az in turns]
+    d, screen_up = min(orbits, key=lambda o: frame_points(pts, *o, aspect, margin=margin)[1]) if len(turns) > 1 \
+        else orbits[0]
+    target, dist = frame_points(pts, d, screen_up, aspect, distance, margin=margin)
     reach = size * 4 + dist  # as far as the fogged floor is worth drawing
     cam = Camera(target + d * dist, target, screen_up, aspect, near=max(dist - size, dist * 0.02), far=dist + reach)
     return Rig(cam, np.asarray(track, float) if kind == "follow" else None)

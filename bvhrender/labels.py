@@ -49,8 +49,9 @@ class _Part:
 class Labels:
     """The labels of every frame of one render.
 
-    ``names``/``colors``: per clip; ``tiles``: (viewport, clip indices) per tile; ``overlay``:
-    all clips in one tile, a line per name in the clip's colour; ``stamped``: add the stamp.
+    ``names``/``colors``: per clip; ``tiles``: (viewport, clip indices, view name or None) per
+    tile; ``overlay``: all clips in one tile, a line per name in the clip's colour (and each tile
+    its view's name above them); ``stamped``: add the stamp.
     """
 
     def __init__(self, names: list[str], colors: list, clocks: list[Timeline], tiles: list,
@@ -59,21 +60,28 @@ class Labels:
         margin = 6 * sc
         self.parts: list[_Part] = []
         if overlay:
-            room = width - 2 * margin
+            for vp, _, view in tiles:
+                if view:
+                    room = vp[2] - 2 * margin
+                    self.parts.append(_Part(vp[0] + margin, vp[1] + 5 * sc, text_mask(fit(view, room, sc), sc),
+                                            None, room, TEXT_COLOR))
+            vp, _, view = tiles[0]
+            top, room = vp[1] + 5 * sc + (LINE_HEIGHT * sc if view else 0), vp[2] - 2 * margin
             for n, (name, col) in enumerate(zip(names, colors)):
-                self.parts.append(_Part(margin, 5 * sc + n * LINE_HEIGHT * sc, text_mask(fit(name, room, sc), sc),
-                                        None, room, col))
+                self.parts.append(_Part(vp[0] + margin, top + n * LINE_HEIGHT * sc,
+                                        text_mask(fit(name, room, sc), sc), None, room, col))
             if stamped:
-                self.parts.append(_Part(margin, 5 * sc + len(names) * LINE_HEIGHT * sc, None, clocks[0], room,
+                self.parts.append(_Part(vp[0] + margin, top + len(names) * LINE_HEIGHT * sc, None, clocks[0], room,
                                         TEXT_COLOR))
             return
         if not (len(tiles) > 1 or stamped):
             return
-        for vp, group in tiles:
+        for vp, group, view in tiles:
             i = group[0]
             room = vp[2] - 2 * margin
-            keep = len("  " + stamp(clocks[i], length - 1)) if stamped else 0  # the widest stamp
-            name = fit(names[i], room, sc, keep)
+            suffix = f": {view}" if view else ""
+            keep = len(suffix) + (len("  " + stamp(clocks[i], length - 1)) if stamped else 0)  # the widest stamp
+            name = fit(names[i], room, sc, keep) + suffix
             mask = text_mask(name + ("  " if stamped else ""), sc) if name else None
             self.parts.append(_Part(vp[0] + margin, vp[1] + 5 * sc, mask, clocks[i] if stamped else None, room,
                                     TEXT_COLOR))

@@ -23,7 +23,7 @@ from .errors import OptionError
 
 STYLES = ("bones", "points", "sticks", "points+sticks")
 CAMERAS = ("auto", "fit", "follow", "fixed")
-VIEWS = ("front", "side", "top")
+VIEWS = ("front", "back", "left", "right", "side", "top", "three-quarter")  # side: from the left
 UPS = ("auto", "y", "z")
 LAYOUTS = ("side", "overlay")
 READINGS = ("auto", "add", "replace")
@@ -60,6 +60,18 @@ def parse_size(text: str) -> tuple[int, int]:
     if not m:
         raise OptionError("size", f"not a size: {text!r} (use WIDTHxHEIGHT, e.g. 1280x720)")
     return int(m.group(1)), int(m.group(2))
+
+
+def parse_views(value: str | Any) -> tuple[str, ...]:
+    """``"front,side"`` or a sequence of view names to a tuple of names from ``VIEWS``."""
+    names = value.split(",") if isinstance(value, str) else value
+    if not isinstance(names, (list, tuple)) or not all(isinstance(v, str) for v in names):
+        raise OptionError("views", f"must be view names separated by commas, got {value!r}")
+    out = tuple(v.strip().lower() for v in names if v.strip())
+    bad = [v for v in out if v not in VIEWS]
+    if not out or bad:
+        raise OptionError("views", f"{value!r}: choose views from {', '.join(VIEWS)}, separated by commas")
+    return out
 
 
 @dataclass(frozen=True)
@@ -192,7 +204,8 @@ class RenderOptions(_Options):
     azimuth: float | None = None  # degrees about the up axis; None: the view's default
     elevation: float | None = None  # degrees above the horizon
     distance: float | None = None  # file units from the target; None: fit the figure
-    view: str | None = None
+    view: str | None = None  # one of VIEWS; None: three-quarter
+    views: tuple[str, ...] | None = None  # several VIEWS, a tile each (not with ``view``)
     up: str = "auto"
     background: str = "#20242b"
     color: str = "#e8e4dc"
@@ -209,6 +222,10 @@ class RenderOptions(_Options):
             _choice(name, getattr(self, name), allowed)
         if self.view is not None:
             _choice("view", self.view, VIEWS)
+        if self.views is not None:
+            set_("views", parse_views(self.views))
+            if self.view is not None:
+                raise OptionError("views", "give one view or several views, not both")
         set_("width", _integer("width", self.width, MIN_SIZE, MAX_SIZE))
         set_("height", _integer("height", self.height, MIN_SIZE, MAX_SIZE))
         set_("msaa", _integer("msaa", self.msaa, 0, 8))

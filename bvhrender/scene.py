@@ -18,7 +18,7 @@ import math
 import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -44,13 +44,32 @@ _TURN = {("z", "y"): np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
 @dataclass(frozen=True)
 class View:
     """One tile of the layout: where it sits (x, y from the top, width, height), the clips it
-    shows, its camera rig, its floor and scale, and its fog's radius."""
+    shows, its camera rig, its floor and scale, its fog's radius and the view it takes."""
 
     viewport: tuple[int, int, int, int]
     clips: tuple[int, ...]
     rig: camera.Rig
     stage: Stage
     fade: float
+    angle: str | None = None  # the view it is seen from (``camera.VIEW_ANGLES``); None: the default
+
+
+class _TileSpec(NamedTuple):
+    """A tile before its camera: where it sits, the clips it shows, the view it takes."""
+
+    viewport: tuple[int, int, int, int]
+    group: tuple[int, ...]
+    angle: str | None
+
+
+class _Survey(NamedTuple):
+    """What framing needs of every clip: per-frame boxes, root paths, figure sizes, and the
+    direction the first figure faces (None: unknown)."""
+
+    boxes: list
+    roots: list
+    sizes: list
+    front: np.ndarray | None
 
 
 def _merged(boxes: np.ndarray) -> np.ndarray:
@@ -105,7 +124,8 @@ class Scene:
         front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
         self.views = self._layout(boxes, roots, sizes, front)
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
-                              [(v.viewport, v.clips) for v in self.views], o.width, o.height,
+                              [(v.viewport, v.clips, v.angle if o.views else None) for v in self.views],
+                              o.width, o.height,
                               overlay=self.overlay, stamped=o.label, length=self.length)
 
     def _clock(self, max_fps: float | None) -> None:
@@ -166,20 +186,28 @@ class Scene:
         return boxes, roots, first
 
     def _layout(self, boxes, roots, sizes, front) -> list[View]:
-        """Tiles side by side (one per clip, or one for all when overlaid), each with its rig:
-        one scale for all unless the figures' units differ so much that one would be a speck."""
+        """The tiles: one per clip side by side (or one for all when overlaid); with ``views``,
+        a row per clip and a column per view. Each has its rig: one scale for all unless the
+        figures' units differ so much that one would be a speck."""
         o, n = self.options, len(self.clips)
         groups = [tuple(range(n))] if self.overlay or n == 1 else [(i,) for i in range(n)]
+        angles = o.views or (o.view,)
+        rows, cols = (len(groups), len(angles)) if o.views else (1, len(groups))
         w, h = o.width, o.height
-        ports = [(k * w // len(groups), 0, (k + 1) * w // len(groups) - k * w // len(groups), h)
-                 for k in range(len(groups))]
+        tiles = []
+        for k, (group, angle) in enumerate((g, a) for g in groups for a in angles):
+            r, c = divmod(k, cols)
+            x0, x1, y0, y1 = c * w // cols, (c + 1) * w // cols, r * h // rows, (r + 1) * h // rows
+            tiles.append(_TileSpec((x0, y0, x1 - x0, y1 - y0), group, angle))
+        survey = _Survey(boxes, roots, sizes, front)
         self.camera_mode = "fit" if o.camera == "auto" else o.camera
-        rigs = self._rigs(self.camera_mode, ports, groups, front, boxes, roots, sizes)
+        rigs = self._rigs(self.camera_mode, tiles, survey)
         if o.camera == "auto":
-            fill = min(float(camera.screen_heights(r.base, boxes[i]).min()) for r, g in zip(rigs, groups) for i in g)
+            fill = min(float(camera.screen_heights(r.base, boxes[i]).min())
+                       for r, t in zip(rigs, tiles) for i in t.group)
             if fill < camera.MIN_FILL:
                 self.camera_mode = "follow"
-                rigs = self._auto_follow(ports, groups, front, boxes, roots, sizes)
+                rigs = self._auto_follow(tiles, survey)
             why = "stays" if self.camera_mode == "fit" else "would shrink to"
             self.notes.append(f"camera: {self.camera_mode} (auto: in the fitted view the figure {why} "
                               f"{fill:.0%} of the frame's height)")
@@ -187,54 +215,53 @@ class Scene:
         grounds = [figure.ground_height(float((b[:, 0] @ self.upv).min()), f.max_radius)
                    for b, f in zip(boxes, self.figures)]
         floor = np.eye(3)[[a for a in range(3) if self.upv[a] == 0]]  # the floor's two axes
-        for vp, group, rig in zip(ports, groups, rigs):
-            size = max(sizes[i] for i in group)
-            stage = Stage(parse_color(o.background), tuple(self.upv), min(grounds[i] for i in group),
+        for t, rig in zip(tiles, rigs):
+            size = max(sizes[i] for i in t.group)
+            stage = Stage(parse_color(o.background), tuple(self.upv), min(grounds[i] for i in t.group),
                           figure.grid_spacing(size), size, min_px=0.6, bones=o.style != "points")
-            reach = max(float(np.ptp(boxes[i].reshape(-1, 3) @ floor.T, axis=0).max()) for i in group)
-            views.append(View(vp, group, rig, stage, max(2.2 * size, 0.6 * reach if rig.still else 0.0)))
+            reach = max(float(np.ptp(boxes[i].reshape(-1, 3) @ floor.T, axis=0).max()) for i in t.group)
+            views.append(View(t.viewport, t.group, rig, stage, max(2.2 * size, 0.6 * reach if rig.still else 0.0),
+                              t.angle))
         return views
 
-    def _rigs(self, kind: str, ports, groups, front, boxes, roots, sizes, margin: float = camera.MARGIN,
+    def _rigs(self, kind: str, tiles: list[_TileSpec], survey: _Survey, margin: float = camera.MARGIN,
               distances: list[float] | None = None) -> list[camera.Rig]:
-        """One ``kind`` rig per tile, at ``distances`` if given; side by side at one distance
+        """One ``kind`` rig per tile, at ``distances`` if given; several tiles at one distance
         (the farthest any needs) when the figures are of one scale."""
-        h = self.options.height
-        far = distances or [None] * len(groups)
-        rigs = [self._rig(kind, g, vp[2] / h, front, d, boxes, roots, margin) for vp, g, d in zip(ports, groups, far)]
-        if len(groups) > 1 and max(sizes) < 2 * min(sizes):
+        far = distances or [None] * len(tiles)
+        rigs = [self._rig(kind, t, d, survey, margin) for t, d in zip(tiles, far)]
+        if len(tiles) > 1 and max(survey.sizes) < 2 * min(survey.sizes):
             far = max(float(np.linalg.norm(r.base.eye - r.base.target)) for r in rigs)
-            rigs = [self._rig(kind, g, vp[2] / h, front, far, boxes, roots, margin) for vp, g in zip(ports, groups)]
+            rigs = [self._rig(kind, t, far, survey, margin) for t in tiles]
         return rigs
 
-    def _auto_follow(self, ports, groups, front, boxes, roots, sizes) -> list[camera.Rig]:
+    def _auto_follow(self, tiles: list[_TileSpec], survey: _Survey) -> list[camera.Rig]:
         """Follow rigs for ``--camera auto``: as close as keeps every frame inside, then moved
         back until the figure's typical (median) height is ``camera.FOLLOW_FILL`` of the frame."""
-        rigs = self._rigs("follow", ports, groups, front, boxes, roots, sizes, camera.EDGE)
+        rigs = self._rigs("follow", tiles, survey, camera.EDGE)
         if self.options.distance is not None:
             return rigs
         distances = []
-        for rig, group in zip(rigs, groups):
-            typical = max(float(np.median(camera.screen_heights(rig.base, boxes[i], rig.track[: len(boxes[i])])))
-                          for i in group)
+        for rig, t in zip(rigs, tiles):
+            typical = max(float(np.median(camera.screen_heights(rig.base, b, rig.track[: len(b)])))
+                          for b in (survey.boxes[i] for i in t.group))
             near = float(np.linalg.norm(rig.base.eye - rig.base.target))
             distances.append(near * max(1.0, typical / camera.FOLLOW_FILL))
-        return self._rigs("follow", ports, groups, front, boxes, roots, sizes, camera.EDGE, distances)
+        return self._rigs("follow", tiles, survey, camera.EDGE, distances)
 
-    def _rig(self, kind: str, group, aspect: float, front, distance: float | None, boxes, roots,
-             margin: float) -> camera.Rig:
+    def _rig(self, kind: str, tile: _TileSpec, distance: float | None, survey: _Survey, margin: float) -> camera.Rig:
         o = self.options
-        held = [self._held(boxes[i]) for i in group]
+        held = [self._held(survey.boxes[i]) for i in tile.group]
         track = None
         if kind == "follow":
-            track = camera.smooth_track(self._held(roots[group[0]]), self.up, max(3, round(self.fps)))
+            track = camera.smooth_track(self._held(survey.roots[tile.group[0]]), self.up, max(3, round(self.fps)))
             held = [b - track[:, None, :] for b in held]
-        pad = max(self.figures[i].max_radius for i in group)  # this tile's figures, in their units
+        pad = max(self.figures[i].max_radius for i in tile.group)  # this tile's figures, in their units
         merged = np.concatenate([_merged(b) for b in held]) + np.array([[-pad], [pad]])
-        return camera.make_rig(kind, camera.box_corners(merged), self.up, aspect,
+        return camera.make_rig(kind, camera.box_corners(merged), self.up, tile.viewport[2] / tile.viewport[3],
                                azimuth=o.azimuth, elevation=o.elevation,
                                distance=o.distance if distance is None else distance,
-                               view=o.view, front=front, track=track, margin=margin)
+                               view=tile.angle, front=survey.front, track=track, margin=margin)
 
     def _held(self, per_frame: np.ndarray) -> np.ndarray:
         """Per-frame values extended to the output length by holding the last one."""

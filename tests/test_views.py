@@ -4,6 +4,7 @@
 import json
 import re
 
+import imageio.v3 as iio
 import numpy as np
 import pytest
 
@@ -13,7 +14,7 @@ from bvhrender.clip import Clip
 from bvhrender.options import RenderOptions
 from bvhrender.scene import Scene
 
-from conftest import SHARED_BVH, WALK
+from conftest import SHARED_BVH, WALK, assert_one_line_error, run_bvhrender
 
 W, H = 160, 120
 SMALL = RenderOptions(width=W, height=H)
@@ -79,3 +80,65 @@ def test_the_summary_line_and_info_say_which_camera_auto_chose(cli, tmp_path):
     info = cli("info", WALK)
     assert "render:      camera: fit (auto: " in info.stdout
     assert json.loads(cli("info", WALK, "--json").stdout)["camera"] == "fit"
+
+
+def rest_pose(clip: Clip) -> Clip:
+    """One frame of ``clip``'s skeleton with every channel at zero: the T-pose its OFFSETs describe."""
+    return Clip(clip.skeleton, np.zeros((1, clip.skeleton.num_channels)), clip.frame_time, source="tpose")
+
+
+def silhouette(image: np.ndarray) -> tuple[int, int]:
+    """Width and height in pixels of the coloured figure on a black, grey-floored background."""
+    figure = (image.max(axis=2).astype(int) - image.min(axis=2)) > 30
+    cols, rows = np.flatnonzero(figure.any(axis=0)), np.flatnonzero(figure.any(axis=1))
+    return (int(np.ptp(cols)), int(np.ptp(rows))) if len(cols) else (0, 0)
+
+
+@pytest.mark.parametrize("source", [WALK, SHARED_BVH / "bvhpython_tpose_quirky_joint_site.bvh"], ids=["rest", "tpose"])
+def test_views_show_a_t_pose_wide_from_the_front_and_narrow_from_the_side(source, renderer):
+    if not source.is_file():
+        pytest.skip(f"no real-world corpus at {SHARED_BVH}")
+    clip = bvhrender.load(source)
+    clip = rest_pose(clip) if source == WALK else clip
+    views = ("front", "side", "top", "back", "left", "right", "three-quarter")
+    image = next(bvhrender.frames(clip, width=7 * 96, height=128, views=views, color="red", background="black",
+                                  renderer=renderer))
+    size = {v: silhouette(image[:, k * 96 : (k + 1) * 96]) for k, v in enumerate(views)}
+    height = size["front"][1]
+    assert size["front"][0] > 0.7 * height and size["side"][0] < 0.2 * height  # arms across, arms edge-on
+    assert size["back"][0] > 0.7 * height and max(size["left"][0], size["right"][0]) < 0.2 * height
+    assert min(size["top"]) < 0.2 * max(size["top"])  # from above: the arms' span, hardly any depth
+    assert size["side"] == size["left"]  # side is the view from the left
+    assert all(abs(size[v][1] - height) <= 3 for v in ("side", "back", "left", "right"))  # one scale
+
+
+def test_several_clips_and_views_make_a_row_per_clip_and_a_column_per_view():
+    walk = bvhrender.load(WALK)
+    scene = Scene([walk, walk[10:]], SMALL.replace(width=240, views=("front", "side", "top")))
+    assert [(v.viewport, v.clips, v.angle) for v in scene.views] == [
+        ((x, y, 80, 60), (i,), a) for i, y in ((0, 0), (1, 60)) for x, a in ((0, "front"), (80, "side"), (160, "top"))]
+    distances = {round(float(np.linalg.norm(v.rig.base.eye - v.rig.base.target)), 6) for v in scene.views}
+    assert len(distances) == 1  # one scale
+    labels = scene.frame(0).labels
+    assert len(labels) == 6 and [lab.x for lab in labels[:3]] == [6, 86, 166]
+
+
+def test_view_and_views_together_are_a_usage_error(tmp_path):
+    result = run_bvhrender(WALK, "-o", tmp_path / "a.mp4", "--view", "side", "--views", "front,top")
+    assert_one_line_error(result, "--views", "not both", status=2)
+    assert_one_line_error(run_bvhrender(WALK, "-o", tmp_path / "a.mp4", "--views", "front,bottom"),
+                          "--views", "bottom", status=2)
+    assert not any(tmp_path.iterdir())
+
+
+def test_sheet_and_check_take_views(cli, tmp_path):
+    result = cli("sheet", WALK, "-o", tmp_path / "s.png", "--size", "160x60", "--views", "front,side", "--frames", "2")
+    assert result.exit_code == 0, result.output
+    assert cli("sheet", WALK, "-o", tmp_path / "one.png", "--size", "160x60", "--frames", "2").exit_code == 0
+    views, one = iio.imread(tmp_path / "s.png"), iio.imread(tmp_path / "one.png")
+    assert views.shape == one.shape and np.abs(views.astype(int) - one).max(axis=2).astype(bool).mean() > 0.05
+    result = cli("check", WALK, "--golden", tmp_path / "g", "--update", "--size", "160x60", "--views", "front,top",
+                 "--frames", "0")
+    assert result.exit_code == 0, result.output
+    assert json.loads((tmp_path / "g" / "options.json").read_text())["options"]["views"] == ["front", "top"]
+    assert cli("check", WALK, "--golden", tmp_path / "g", "--frames", "0").exit_code == 0

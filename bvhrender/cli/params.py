@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 from ..errors import OptionError
-from ..options import STYLES, Time, parse_color, parse_size
+from ..options import STYLES, Time, parse_color, parse_size, parse_views
 
 # Library field -> command-line flag, where they differ by more than "--" and dashes.
 FLAGS = {"width": "--size", "height": "--size", "size": "--size", "background": "--bg",
@@ -104,6 +104,15 @@ class StylesType(_LibraryType):
         return styles
 
 
+class ViewsType(_LibraryType):
+    """View names separated by commas, each one of ``options.VIEWS``."""
+
+    name = "views"
+
+    def parse(self, text: str) -> tuple[str, ...]:
+        return parse_views(text)
+
+
 class ShardType(_LibraryType):
     """``K/N``: shard K (0 to N-1) of N."""
 
@@ -141,4 +150,5 @@ COLOR = ColorType()
 FRAME_LIST = FrameListType()
 FRAME_CHOICE = FrameChoiceType()
 STYLE_LIST = StylesType()
+VIEW_LIST = ViewsType()
 SHARD = ShardType()
