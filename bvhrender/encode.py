@@ -35,6 +35,7 @@ import imageio_ffmpeg
 import numpy as np
 
 from . import files, signals, yuv
+from .audio import Track
 from .errors import OptionError, OutputError
 
 Kind = Literal["mp4", "gif", "png"]
@@ -132,6 +133,11 @@ class Output:
             return files.same_file(self.path, path) or os.path.realpath(self.path) == os.path.realpath(path)
         folder, name = os.path.split(os.path.realpath(path))
         return os.path.realpath(self.folder) == folder and self.belongs(name)
+
+
+def frame_rate(fps: float) -> Fraction:
+    """The rate ffmpeg is given for ``fps`` (``_frame_rate``), as a number."""
+    return Fraction(_frame_rate(fps))
 
 
 def _frame_rate(fps: float) -> str:
@@ -336,13 +342,14 @@ def open_sink(
     crf: int = 23,
     preset: str = "veryfast",
     input_format: str | None = None,
+    audio: Track | None = None,
 ) -> Sink:
     """Start ffmpeg for ``output`` and return a ``Sink`` that takes frames of ``width`` x ``height``.
 
     ``input_format`` defaults to ``"yuv420p"`` for MP4 (the cheapest to pipe) and ``"rgb24"``
     for GIF and PNG. MP4 is H.264 (libx264, ``preset``/``crf``, as ``RenderOptions`` checks
     them), yuv420p, ``+faststart``; it needs even dimensions. GIF gets one palette made for the
-    whole clip and loops forever.
+    whole clip and loops forever. ``audio``: a sound track muxed into an MP4 as AAC.
     """
     output = output if isinstance(output, Output) else Output.parse(output)
     kind = output.kind
@@ -358,7 +365,10 @@ def open_sink(
             "-f", "rawvideo", "-pix_fmt", fmt, "-s", f"{width}x{height}", "-framerate", _frame_rate(fps)]
     if fmt == "yuv420p":
         args += ["-colorspace", yuv.COLORSPACE, "-color_range", yuv.RANGE]
-    args += ["-i", "pipe:0", "-an"]
+    args += ["-i", "pipe:0"]
+    if audio is not None and kind != "mp4":
+        raise OptionError("audio", f"sound goes only into MP4 output, not {kind.upper()}")
+    args += ["-an"] if audio is None else audio.input_args() + audio.output_args(1)
     if kind == "mp4":
         args += ["-c:v", "libx264", "-preset", preset, "-crf", str(crf), "-pix_fmt", "yuv420p",
                  "-colorspace", yuv.COLORSPACE, "-color_range", yuv.RANGE, "-movflags", "+faststart", "-f", "mp4"]

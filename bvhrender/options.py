@@ -12,6 +12,7 @@ import dataclasses
 import difflib
 import math
 import numbers
+import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -83,8 +84,9 @@ class Time:
     in_seconds: bool
 
     @classmethod
-    def parse(cls, value: Time | int | float | str, field: str = "time") -> Time:
-        """A ``Time`` from an int (frames), a float (seconds) or text (``"120"``, ``"2.5s"``, ``"2.5"``)."""
+    def parse(cls, value: Time | int | float | str, field: str = "time", *, signed: bool = False) -> Time:
+        """A ``Time`` from an int (frames), a float (seconds) or text (``"120"``, ``"2.5s"``, ``"2.5"``);
+        ``signed``: an offset, which may be negative (``"-0.5s"``)."""
         if isinstance(value, Time):
             return value
         if isinstance(value, str):
@@ -107,15 +109,19 @@ class Time:
             raise OptionError(field, f"must be a frame number or seconds (e.g. 120 or '2.5s'), got {value!r}")
         if not math.isfinite(amount):
             raise OptionError(field, f"must be a finite time, got {value!r}")
-        if amount < 0:
+        if amount < 0 and not signed:
             raise OptionError(field, f"must not be negative, got {value!r}")
-        if amount > (_MAX_SECONDS if seconds else _MAX_FRAME):
+        if abs(amount) > (_MAX_SECONDS if seconds else _MAX_FRAME):
             raise OptionError(field, f"{value!r} is longer than any capture")
         return cls(amount, seconds)
 
     def frames(self, frame_time: float) -> float:
         """This time in frames of ``frame_time`` seconds (fractional where it falls between)."""
         return self.amount / frame_time if self.in_seconds else self.amount
+
+    def seconds(self, frame_time: float) -> float:
+        """This time in seconds, frames counted at ``frame_time`` seconds each."""
+        return self.amount if self.in_seconds else self.amount * frame_time
 
     def first_frame(self, frame_time: float) -> int:
         """The first frame at or after this time (a rounding hair early counts as on time)."""
@@ -214,6 +220,8 @@ class RenderOptions(_Options):
     crf: int = 23
     preset: str = "veryfast"
     layout: str = "side"  # several clips: side by side or overlaid in one scene
+    audio: str | None = None  # a sound file muxed into MP4 output
+    audio_offset: Time = Time(0.0, True)  # where on the capture's clock the sound starts (positive delays it)
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 - frozen
@@ -244,6 +252,11 @@ class RenderOptions(_Options):
         for name in ("start", "end"):
             if getattr(self, name) is not None:
                 set_(name, Time.parse(getattr(self, name), name))
+        if self.audio is not None:
+            if not isinstance(self.audio, (str, os.PathLike)) or not os.fspath(self.audio):
+                raise OptionError("audio", f"must be a path to a sound file, got {self.audio!r}")
+            set_("audio", os.fspath(self.audio))
+        set_("audio_offset", Time.parse(self.audio_offset, "audio_offset", signed=True))
         parse_color(self.background, "background")
         parse_color(self.color, "color")
         set_("label", _flag("label", self.label))

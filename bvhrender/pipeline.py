@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from . import signals
-from .encode import GIF_MAX_FPS, Output, open_sink
-from .errors import OutputError
+from . import audio, signals
+from .encode import GIF_MAX_FPS, Output, frame_rate, open_sink
+from .errors import OptionError, OutputError
 from .gl import Renderer
 from .options import ReadOptions, RenderOptions, build
 from .scene import ClipLike, Scene, load_all
@@ -109,7 +109,11 @@ def render(
     options, read = build(options, read, fields)
     target = Output.parse(output)
     target.check(options.width, options.height, options.fps)
+    if options.audio is not None and target.kind != "mp4":
+        raise OptionError("audio", f"sound goes only into MP4 output, not {target.kind.upper()} ({target.path})")
     target.check_writable()
+    if options.audio is not None:
+        audio.probe(options.audio)
     sources = load_all(clips, read)
     for clip in sources:
         if clip.source != "<string>" and target.overwrites(clip.source):
@@ -126,9 +130,12 @@ def render(
     r, own = _renderer(renderer, options, device)
     # yuv420p made on the GPU is the cheapest to pipe; otherwise the RGBA readback as it is
     fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok else "rgba"
+    sound = None if options.audio is None else audio.Track.placed(
+        options.audio, scene.timelines[0].capture_time(0)[1], options.audio_offset.seconds(sources[0].frame_time),
+        float(total / frame_rate(scene.fps)))
     try:
         with signals.deferred(), open_sink(target, options.width, options.height, scene.fps, crf=options.crf,
-                                           preset=options.preset, input_format=fmt) as sink:
+                                           preset=options.preset, input_format=fmt, audio=sound) as sink:
             for n, frame in enumerate(scene.frames(order), 1):
                 signals.check()  # Ctrl-C lands here, inside the sink's with: it cleans up
                 r.draw(frame)

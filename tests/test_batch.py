@@ -77,7 +77,7 @@ def test_report_and_summary(tmp_path):
     write_report(tmp_path / "run.json", records, summary)
     doc = json.loads((tmp_path / "run.json").read_text())
     assert doc["files"][1] == {"input": "b.bvh", "output": "b.mp4", "status": "failed",
-                               "error": "b.bvh:3: bad", "frames": 0, "seconds": 0.1}
+                               "error": "b.bvh:3: bad", "frames": 0, "seconds": 0.1, "warning": None}
     assert doc["summary"]["failed"] == 1 and doc["summary"]["frames_per_second"] == 50.0
     assert [p.name for p in tmp_path.iterdir()] == ["run.json"]
 

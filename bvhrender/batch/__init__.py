@@ -14,11 +14,12 @@ callbacks. Workers are spawned, so a script calling ``run`` must do so under
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Callable
 
-from .. import dataset
+from .. import audio, dataset
 from ..encode import KINDS, check_frame_size
 from ..errors import OptionError
 from ..options import ReadOptions, RenderOptions, build
@@ -74,7 +75,7 @@ def _devices(device: int | str | None, workers: int) -> list[int | None]:
 
 def _check_usage(out_dir: str | os.PathLike, fmt: str, pattern: str, shard: tuple[int, int] | str | None,
                  options: RenderOptions, jobs: int | None, device: int | str | None,
-                 report: str | os.PathLike | None) -> tuple[int, int] | None:
+                 report: str | os.PathLike | None, audio_dir: str | os.PathLike | None) -> tuple[int, int] | None:
     """``OptionError`` for any wrong usage, before any work; the shard as (K, N)."""
     if fmt not in KINDS:
         raise OptionError("format", f"unknown format {fmt!r}; choose from {', '.join(KINDS)}")
@@ -88,7 +89,26 @@ def _check_usage(out_dir: str | os.PathLike, fmt: str, pattern: str, shard: tupl
     _check_device(device)
     if report is not None:
         check_writable(report)
+    if audio_dir is not None:
+        if fmt != "mp4":
+            raise OptionError("audio_dir", f"sound goes only into MP4 output, not {fmt.upper()}")
+        if not os.path.isdir(audio_dir):
+            raise OptionError("audio_dir", f"{os.fspath(audio_dir)!r} is not a folder")
     return shard
+
+
+def _with_sound(todo: list[Job], in_dir: str | os.PathLike, audio_dir: str | os.PathLike) -> tuple[list[Job], dict]:
+    """Each job with its track from ``audio_dir`` (``audio.find``), and a warning per input
+    that has none (it renders silent)."""
+    jobs, missing = [], {}
+    for job in todo:
+        relative = os.path.relpath(job.input, in_dir)
+        track = audio.find(audio_dir, relative)
+        if track is None:
+            stem = os.path.join(os.fspath(audio_dir), os.path.splitext(relative)[0])
+            missing[job.input] = f"no sound track: none of {stem}{{{','.join(audio.EXTENSIONS)}}}"
+        jobs.append(dataclasses.replace(job, audio=track))
+    return jobs, missing
 
 
 def run(
@@ -104,6 +124,7 @@ def run(
     skip_existing: bool = False,
     report: str | os.PathLike | None = None,
     device: int | str | None = None,
+    audio_dir: str | os.PathLike | None = None,
     on_record: Callable[[Record], None] | None = None,
     on_frames: Callable[[int], None] | None = None,
     on_plan: Callable[[int], None] | None = None,
@@ -115,6 +136,9 @@ def run(
     or ``"K/N"``, the frame size for the format, ``jobs``, ``device`` (an index, or ``"all"`` to
     spread the workers over every device) and a ``report`` path that cannot be written or would
     replace an input or an output. A file's failure is its record, never raised.
+    ``audio_dir``: each capture's sound track is ``audio_dir/<its relative path>`` with the
+    extension ``.wav``, ``.mp3``, ``.m4a`` or ``.flac`` (``audio.find``); one without renders silent,
+    its record's ``warning`` saying so.
 
     ``on_plan(n)`` once the plan is made: n records are to come, through ``on_record(record)``
     as each file fails or is rendered (files skipped by ``skip_existing`` are only counted);
@@ -123,12 +147,13 @@ def run(
     """
     started = time.perf_counter()
     options, read = build(options, read)
-    shard = _check_usage(out_dir, fmt, pattern, shard, options, jobs, device, report)
+    shard = _check_usage(out_dir, fmt, pattern, shard, options, jobs, device, report, audio_dir)
     the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard)
     if report is not None and (replaced := the_plan.replaces(report)) is not None:
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
 
     todo, records = plan.settle(the_plan.jobs, skip_existing)
+    todo, missing = _with_sound(todo, in_dir, audio_dir) if audio_dir is not None else (todo, {})
     todo, refused, made = plan.make_folders(todo, out_dir) if todo else ([], [], [])
     failed = the_plan.failed + refused
     records += failed
@@ -139,6 +164,8 @@ def run(
         on_record(record)
 
     def settled(record: Record) -> None:
+        if record.input in missing:
+            record = dataclasses.replace(record, warning=missing[record.input])
         records.append(record)
         on_record(record)
 

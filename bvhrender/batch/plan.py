@@ -31,6 +31,7 @@ class Job:
     input: str
     output: str
     size: int  # the BVH's bytes: its length, near enough to balance the workers
+    audio: str | None = None  # its sound track (batch --audio-dir)
 
     @property
     def sequence(self) -> bool:

@@ -22,6 +22,7 @@ class Record:
     error: str | None = None
     frames: int = 0
     seconds: float = 0.0
+    warning: str | None = None  # something amiss that did not stop the file (a missing sound track)
 
 
 def failure(input: str, output: str | None, error: BaseException | str, seconds: float = 0.0) -> Record:

@@ -64,6 +64,7 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
     the new one is complete, so a failed re-render leaves the old output as it was."""
     started = time.perf_counter()
     try:
+        options = options if job.audio is None else options.replace(audio=job.audio)
         stats = render(job.input, job.output, options, read=read, renderer=renderer, progress=_FrameReporter(conn))
     except Exception as e:  # one bad file never stops the rest
         return failure(job.input, job.output, e, time.perf_counter() - started)

@@ -12,7 +12,7 @@ import click
 
 from ..options import ReadOptions, RenderOptions
 from . import cli, params
-from .common import PICTURE, READ, VIDEO, explicit_fields, shared
+from .common import OFFSET, PICTURE, READ, SOUND, VIDEO, explicit_fields, shared
 
 
 def _progress(quiet: bool, unit: str = "frames", label: str = ""):
@@ -32,7 +32,7 @@ def _progress(quiet: bool, unit: str = "frames", label: str = ""):
 @click.argument("clips", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("-o", "--output", required=True, type=click.Path(),
               help="Output: .mp4, .gif, a PNG pattern such as frames/%05d.png, or one still.png.")
-@shared(PICTURE, VIDEO, READ)
+@shared(PICTURE, VIDEO, SOUND, READ)
 def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, read: ReadOptions, quiet: bool,
                    device: int | None) -> None:
     """Render CLIPS (one or more .bvh files) to OUTPUT; the default command, so
@@ -77,10 +77,13 @@ def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
               help="Render only shard K of N (K from 0 to N-1), chosen by a hash of each relative path.")
 @click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
-@shared(PICTURE, VIDEO, READ, device_all=True)
+@click.option("--audio-dir", type=click.Path(file_okay=False), default=None,
+              help="Sound tracks: AUDIO_DIR/<the capture's relative path>.{wav,mp3,m4a,flac} (MP4 only); "
+                   "a capture without one renders silent, with a warning.")
+@shared(PICTURE, VIDEO, [OFFSET], READ, device_all=True)
 def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None, shard: tuple[int, int] | None,
-                  skip_existing: bool, report: str | None, options: RenderOptions, read: ReadOptions, quiet: bool,
-                  device: int | str | None) -> None:
+                  skip_existing: bool, report: str | None, audio_dir: str | None, options: RenderOptions,
+                  read: ReadOptions, quiet: bool, device: int | str | None) -> None:
     """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
     from .. import batch
     from ..progress import Bar
@@ -96,11 +99,14 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
     def recorded(record) -> None:
         if record.error:
             bar.say(record.error)
+        if record.warning:
+            bar.say(f"warning: {record.input}: {record.warning}")
         bar.advance(1)
 
     try:
         summary = batch.run(in_dir, out_dir, options, read, fmt=fmt, pattern=pattern, jobs=jobs, shard=shard,
-                            skip_existing=skip_existing, report=report, device=device, on_plan=planned,
+                            skip_existing=skip_existing, report=report, device=device, audio_dir=audio_dir,
+                            on_plan=planned,
                             on_frames=lambda n: bar.advance(frames=n), on_record=recorded)
     finally:
         bar.close()

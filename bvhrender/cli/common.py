@@ -61,6 +61,15 @@ VIDEO: list[Spec] = [
     (("--layout",), dict(type=click.Choice(LAYOUTS), default=_DEFAULTS.layout, show_default=True,
                          help="Several clips: side by side, or overlaid in one scene.")),
 ]
+OFFSET: Spec = (("--audio-offset",), dict(type=params.OFFSET, default=str(_DEFAULTS.audio_offset), show_default=True,
+                                           help="Where the sound starts on the capture's clock, seconds (0.5s) or "
+                                                "frames; positive delays it, negative starts it early."))
+SOUND: list[Spec] = [
+    (("--audio",), dict(type=click.Path(dir_okay=False), default=None,
+                        help="A sound file (wav, mp3, m4a, flac) muxed into the MP4 as AAC, on the capture's clock, "
+                             "cut or padded to the video's length.")),
+    OFFSET,
+]
 READ: list[Spec] = [
     (("--positions",), dict(type=click.Choice(READINGS), default="auto", show_default=True,
                             help="How position channels of joints with a non-zero OFFSET are read: added to the "

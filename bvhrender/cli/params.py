@@ -15,7 +15,8 @@ from ..options import STYLES, Time, parse_color, parse_size, parse_views
 
 # Library field -> command-line flag, where they differ by more than "--" and dashes.
 FLAGS = {"width": "--size", "height": "--size", "size": "--size", "background": "--bg",
-         "indices": "--frames", "count": "--frames", "skip_existing": "--skip-existing"}
+         "indices": "--frames", "count": "--frames", "skip_existing": "--skip-existing",
+         "audio_dir": "--audio-dir"}
 
 
 def flag(field: str) -> str:
@@ -45,6 +46,15 @@ class TimeType(_LibraryType):
 
     def parse(self, text: str) -> Time:
         return Time.parse(text)
+
+
+class OffsetType(_LibraryType):
+    """A time that may be negative: ``-0.5s``, ``2.5s``, ``12`` (frames)."""
+
+    name = "time"
+
+    def parse(self, text: str) -> Time:
+        return Time.parse(text, "audio_offset", signed=True)
 
 
 class SizeType(_LibraryType):
@@ -145,6 +155,7 @@ class DeviceType(_LibraryType):
 
 
 TIME = TimeType()
+OFFSET = OffsetType()
 SIZE = SizeType()
 COLOR = ColorType()
 FRAME_LIST = FrameListType()
