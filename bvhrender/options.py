@@ -27,6 +27,7 @@ CAMERAS = ("auto", "fit", "follow", "fixed")
 VIEWS = ("front", "back", "left", "right", "side", "top", "three-quarter")  # side: from the left
 UPS = ("auto", "y", "z")
 LAYOUTS = ("side", "overlay")
+FLOORS = ("auto", "lowest")  # the level the feet stand on; under the lowest point of the clip
 READINGS = ("auto", "add", "replace")
 MSAA = (0, 2, 4, 8)
 MIN_SIZE, MAX_SIZE = 16, 8192
@@ -61,6 +62,19 @@ def parse_size(text: str) -> tuple[int, int]:
     if not m:
         raise OptionError("size", f"not a size: {text!r} (use WIDTHxHEIGHT, e.g. 1280x720)")
     return int(m.group(1)), int(m.group(2))
+
+
+def parse_floor(value: str | float) -> str | float:
+    """``auto``, ``lowest`` or a height (a number, or its text)."""
+    if isinstance(value, str):
+        text = value.strip().lower()
+        if text in FLOORS:
+            return text
+        try:
+            value = float(text)
+        except ValueError:
+            raise OptionError("floor", f"{value!r}: use auto, lowest or a height such as 0 or -2.5") from None
+    return _real("floor", value)
 
 
 def parse_views(value: str | Any) -> tuple[str, ...]:
@@ -220,6 +234,7 @@ class RenderOptions(_Options):
     crf: int = 23
     preset: str = "veryfast"
     layout: str = "side"  # several clips: side by side or overlaid in one scene
+    floor: str | float = "auto"  # one of FLOORS, or a height along the up axis in the first clip's units
     audio: str | None = None  # a sound file muxed into MP4 output
     audio_offset: Time = Time(0.0, True)  # where on the capture's clock the sound starts (positive delays it)
 
@@ -252,6 +267,7 @@ class RenderOptions(_Options):
         for name in ("start", "end"):
             if getattr(self, name) is not None:
                 set_(name, Time.parse(getattr(self, name), name))
+        set_("floor", parse_floor(self.floor))
         if self.audio is not None:
             if not isinstance(self.audio, (str, os.PathLike)) or not os.fspath(self.audio):
                 raise OptionError("audio", f"must be a path to a sound file, got {self.audio!r}")

@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import camera, figure, timeline
+from . import camera, figure, floor, timeline
 from .clip import Clip, load
 from .errors import OptionError, RenderError
 from .frame import Frame, Stage, Tile
@@ -109,7 +109,7 @@ class Scene:
                        for u in (c.up_axis() if o.up == "auto" else o.up for c in self.clips)]
         self._origin = np.zeros(3)
         self.notes: list[str] = []  # what was decided for the user, for the summary line
-        boxes, roots, first = zip(*(self._survey(i) for i in range(len(self.clips))))
+        boxes, roots, first, lowest = zip(*(self._survey(i) for i in range(len(self.clips))))
         sizes = [figure.figure_size(np.median(b[:, 1] - b[:, 0], axis=0)) for b in boxes]
         lo = np.min([b[:, 0].min(axis=0) for b in boxes], axis=0)
         hi = np.max([b[:, 1].max(axis=0) for b in boxes], axis=0)
@@ -122,7 +122,7 @@ class Scene:
         _check_distance(o.distance, sizes[0])
         side = figure.sides(self.clips[0].names, self.clips[0].parents)
         front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
-        self.views = self._layout(boxes, roots, sizes, front)
+        self.views = self._layout(boxes, roots, sizes, front, self._grounds(lowest, sizes))
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
                               [(v.viewport, v.clips, v.angle if o.views else None) for v in self.views],
                               o.width, o.height,
@@ -167,13 +167,14 @@ class Scene:
         (its up axis, moved by the scene's origin): where the frames draw them."""
         return self._raw_positions(i, np.asarray(k, np.int64)) - self._origin
 
-    def _survey(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _survey(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """One chunked pass over clip ``i``'s output frames: each frame's box (F, 2, 3), the root
-        path (F, 3) and the first pose (N, 3)."""
+        path (F, 3), the first pose (N, 3) and each frame's lowest point (F, 2: its height
+        and how far it moved, ``floor.lowest_points``)."""
         n = self.timelines[i].length
-        boxes, roots = np.empty((n, 2, 3)), np.empty((n, 3))
+        boxes, roots, lowest = np.empty((n, 2, 3)), np.empty((n, 3)), np.empty((n, 2))
         root = int(self.clips[i].skeleton.roots[0])
-        first = None
+        first = last = None
         for s in range(0, n, CHUNK):
             pos = self._raw_positions(i, np.arange(s, min(s + CHUNK, n)))
             if not np.isfinite(pos).all():
@@ -183,9 +184,21 @@ class Scene:
             boxes[s : s + len(pos), 0] = pos.min(axis=1)
             boxes[s : s + len(pos), 1] = pos.max(axis=1)
             roots[s : s + len(pos)] = pos[:, root]
-        return boxes, roots, first
+            lowest[s : s + len(pos)] = floor.lowest_points(pos, self.upv, last)
+            last = pos[-1]
+        return boxes, roots, first, lowest
 
-    def _layout(self, boxes, roots, sizes, front) -> list[View]:
+    def _grounds(self, lowest: list[np.ndarray], sizes: list[float]) -> list[float]:
+        """Each clip's floor height in the scene (``--floor``): under its lowest point, at the
+        level its feet stand on, or the height given (in the first clip's units), less the
+        drawn radius there so feet rest on it rather than in it."""
+        rule = self.options.floor
+        if not isinstance(rule, str):
+            return [rule - float(self._origin @ self.upv)] * len(self.clips)
+        return [figure.ground_height(floor.level(low, size, self.fps, rule) - float(self._origin @ self.upv),
+                                     f.max_radius) for low, size, f in zip(lowest, sizes, self.figures)]
+
+    def _layout(self, boxes, roots, sizes, front, grounds) -> list[View]:
         """The tiles: one per clip side by side (or one for all when overlaid); with ``views``,
         a row per clip and a column per view. Each has its rig: one scale for all unless the
         figures' units differ so much that one would be a speck."""
@@ -212,8 +225,6 @@ class Scene:
             self.notes.append(f"camera: {self.camera_mode} (auto: in the fitted view the figure {why} "
                               f"{fill:.0%} of the frame's height)")
         views = []
-        grounds = [figure.ground_height(float((b[:, 0] @ self.upv).min()), f.max_radius)
-                   for b, f in zip(boxes, self.figures)]
         floor = np.eye(3)[[a for a in range(3) if self.upv[a] == 0]]  # the floor's two axes
         for t, rig in zip(tiles, rigs):
             size = max(sizes[i] for i in t.group)

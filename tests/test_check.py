@@ -422,3 +422,10 @@ def test_a_golden_set_made_before_a_default_changed_still_passes(tmp_path):
     assert old.passed, [check.format_line(old, f) for f in old.frames]
     [today] = run(clip, gdir, given(), SIZE | {"camera"}, failures=tmp_path / "f2")  # auto: another picture
     assert not today.passed
+
+
+def test_a_stored_set_without_a_floor_field_keeps_the_lowest_rule(tmp_path):
+    stored = doc()
+    del stored["options"]["floor"]
+    (tmp_path / golden.OPTIONS_FILE).write_text(json.dumps(stored))
+    assert golden.read(tmp_path).options.floor == "lowest" != RenderOptions().floor

@@ -142,3 +142,44 @@ def test_sheet_and_check_take_views(cli, tmp_path):
     assert result.exit_code == 0, result.output
     assert json.loads((tmp_path / "g" / "options.json").read_text())["options"]["views"] == ["front", "top"]
     assert cli("check", WALK, "--golden", tmp_path / "g", "--frames", "0").exit_code == 0
+
+
+def drifting(clip: Clip, sink: float, share: float = 0.15) -> Clip:
+    """``clip`` with its root lowered by ``sink`` over the last ``share`` of its frames: the feet
+    sink through the floor there, as in a capture whose calibration drifts."""
+    sk = clip.skeleton
+    root = int(sk.roots[0])
+    col = sk.channel_index[root] + list(sk.channels[root]).index(f"{clip.up_axis().upper()}position")
+    frames = clip.frames.copy()
+    n = len(frames)
+    start = round(n * (1 - share))
+    frames[start:, col] -= np.linspace(0, sink, n - start)
+    return Clip(sk, frames, clip.frame_time, source=clip.source)
+
+
+def floating(scene: Scene) -> np.ndarray:
+    """How far the lowest joint is above the floor in each frame, in figure sizes."""
+    view = scene.views[0]
+    low = (scene.positions(0, np.arange(scene.length)) @ scene.upv).min(axis=1)
+    return (low - view.stage.ground) / view.stage.size
+
+
+def test_floor_auto_stands_on_the_planted_feet_where_lowest_sinks_under_a_drift():
+    walk = bvhrender.load(WALK)
+    before = np.median(floating(Scene(walk, SMALL.replace(floor="lowest"))))  # feet on the floor: the radius
+    assert abs(np.median(floating(Scene(walk, SMALL))) - before) < 0.01  # with no drift the rules agree
+    clip = drifting(walk, sink=30.0)  # 30 units: 15% of the 200-unit figure
+    auto, lowest = floating(Scene(clip, SMALL)), floating(Scene(clip, SMALL.replace(floor="lowest")))
+    assert abs(np.median(auto) - before) < 0.01  # the feet still rest on the floor in most frames...
+    assert np.median(lowest) > before + 0.1  # ...where under the lowest rule they float above it
+    assert lowest.min() >= 0 and (auto < 0).mean() < 0.2  # only the drifted frames go through it
+
+
+def test_floor_at_a_given_height_in_the_first_clips_units(cli, tmp_path):
+    walk = bvhrender.load(WALK)
+    a, b = Scene(walk, SMALL.replace(floor=0)), Scene(walk, SMALL.replace(floor="-12.5"))
+    assert a.views[0].stage.ground - b.views[0].stage.ground == pytest.approx(12.5)
+    lowest = float((walk.world_positions() @ a.upv).min())  # file coordinates
+    assert floating(a).min() * a.views[0].stage.size == pytest.approx(lowest)
+    result = run_bvhrender(WALK, "-o", tmp_path / "a.mp4", "--floor", "sideways")
+    assert_one_line_error(result, "--floor", "auto, lowest or a height", status=2)

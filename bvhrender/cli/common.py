@@ -42,6 +42,9 @@ PICTURE: list[Spec] = [
                        help="Where to look from [default: three-quarter]; side is from the left.")),
     (("--views",), dict(type=params.VIEW_LIST, default=None,
                         help="Several views, a tile each, e.g. front,side,top (a row per clip).")),
+    (("--floor",), dict(type=params.FLOOR, default=_DEFAULTS.floor, show_default=True,
+                        help="auto: the level the feet stand on; lowest: under the clip's lowest point; "
+                             "or a height along the up axis, in the first clip's units.")),
     (("--up",), dict(type=click.Choice(UPS), default=_DEFAULTS.up, show_default=True,
                      help="The up axis of the capture.")),
     (("--bg", "background"), dict(type=params.COLOR, default=_DEFAULTS.background, show_default=True,

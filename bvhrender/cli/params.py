@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 from ..errors import OptionError
-from ..options import STYLES, Time, parse_color, parse_size, parse_views
+from ..options import STYLES, Time, parse_color, parse_floor, parse_size, parse_views
 
 # Library field -> command-line flag, where they differ by more than "--" and dashes.
 FLAGS = {"width": "--size", "height": "--size", "size": "--size", "background": "--bg",
@@ -55,6 +55,15 @@ class OffsetType(_LibraryType):
 
     def parse(self, text: str) -> Time:
         return Time.parse(text, "audio_offset", signed=True)
+
+
+class FloorType(_LibraryType):
+    """``auto``, ``lowest`` or a height."""
+
+    name = "auto|lowest|HEIGHT"
+
+    def parse(self, text: str) -> str | float:
+        return parse_floor(text)
 
 
 class SizeType(_LibraryType):
@@ -155,6 +164,7 @@ class DeviceType(_LibraryType):
 
 
 TIME = TimeType()
+FLOOR = FloorType()
 OFFSET = OffsetType()
 SIZE = SizeType()
 COLOR = ColorType()
