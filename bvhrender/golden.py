@@ -40,7 +40,7 @@ _KEYS = ("frames", "positions", "tolerance", "options")
 # RenderOptions fields whose default changed, with the default they had before: a stored set
 # without the field was made before it existed or changed, so it meant the old default.
 # (A field added later with a default that keeps the old look needs no entry.)
-FORMER_DEFAULTS = {"camera": "fit", "floor": "lowest"}
+FORMER_DEFAULTS = {"camera": "fit", "floor": "lowest", "rescale": False}
 
 
 class StoredError(BVHRenderError):

@@ -234,6 +234,7 @@ class RenderOptions(_Options):
     crf: int = 23
     preset: str = "veryfast"
     layout: str = "side"  # several clips: side by side or overlaid in one scene
+    rescale: bool = True  # several clips in different units: bring them to the first one's
     floor: str | float = "auto"  # one of FLOORS, or a height along the up axis in the first clip's units
     audio: str | None = None  # a sound file muxed into MP4 output
     audio_offset: Time = Time(0.0, True)  # where on the capture's clock the sound starts (positive delays it)
@@ -268,6 +269,7 @@ class RenderOptions(_Options):
             if getattr(self, name) is not None:
                 set_(name, Time.parse(getattr(self, name), name))
         set_("floor", parse_floor(self.floor))
+        set_("rescale", _flag("rescale", self.rescale))
         if self.audio is not None:
             if not isinstance(self.audio, (str, os.PathLike)) or not os.fspath(self.audio):
                 raise OptionError("audio", f"must be a path to a sound file, got {self.audio!r}")

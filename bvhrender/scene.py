@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import camera, figure, floor, timeline
+from . import camera, figure, floor, timeline, units
 from .clip import Clip, load
 from .errors import OptionError, RenderError
 from .frame import Frame, Stage, Tile
@@ -93,7 +93,8 @@ class Scene:
     """Everything fixed for one render of ``clips`` with ``options`` (see the module).
 
     ``max_fps`` lowers the output rate when ``options.fps`` is not given (GIF plays at most 50).
-    Bad options or clips fail here, before any frame is asked for. ``camera_mode`` is the
+    Bad options or clips fail here, before any frame is asked for. ``scales``: each clip's
+    factor to the first clip's units (``units``). ``camera_mode`` is the
     camera used (``auto`` resolved to ``fit`` or ``follow``); ``notes`` say, in words, what was
     decided for the user (the summary line prints them).
     """
@@ -109,6 +110,7 @@ class Scene:
                        for u in (c.up_axis() if o.up == "auto" else o.up for c in self.clips)]
         self._origin = np.zeros(3)
         self.notes: list[str] = []  # what was decided for the user, for the summary line
+        self._rescale()
         boxes, roots, first, lowest = zip(*(self._survey(i) for i in range(len(self.clips))))
         sizes = [figure.figure_size(np.median(b[:, 1] - b[:, 0], axis=0)) for b in boxes]
         lo = np.min([b[:, 0].min(axis=0) for b in boxes], axis=0)
@@ -142,6 +144,18 @@ class Scene:
         self.fps = self.timelines[0].fps
         self.length = max(t.length for t in self.timelines)
 
+    def _rescale(self) -> None:
+        """``scales``: each clip's factor to the first clip's units (``units.factor``; all 1 with
+        ``rescale`` off), said in ``notes`` where one is not 1."""
+        self.scales = [1.0] * len(self.clips)
+        if not self.options.rescale:
+            return
+        first = self.clips[0].figure_height()
+        for i, c in enumerate(self.clips[1:], 1):
+            self.scales[i], how = units.factor(first, c.figure_height())
+            if how is not None:
+                self.notes.append(f"scale: {c.name} x{self.scales[i]:.4g} ({how}; --no-rescale keeps file units)")
+
     def _figures(self, first: list[np.ndarray], sizes: list[float]) -> None:
         """Each clip's capsules, sized by its figure: left and right tinted, or overlaid in the
         palette's colours (the first clip in ``color``)."""
@@ -160,11 +174,13 @@ class Scene:
         clip, clock, turn = self.clips[i], self.timelines[i], self._turns[i]
         before, weight = clock.sources(k)
         pos = clip.world_positions(before) if not clock.resampled else clip.positions_from(clip.blend(before, weight))
-        return pos if turn is None else pos @ turn.T
+        pos = pos if turn is None else pos @ turn.T
+        return pos if self.scales[i] == 1 else pos * self.scales[i]
 
     def positions(self, i: int, k: Sequence[int] | np.ndarray) -> np.ndarray:
         """World positions (K, N, 3) of clip ``i`` at output frames ``k``, in the scene's axes
-        (its up axis, moved by the scene's origin): where the frames draw them."""
+        (its up axis, moved by the scene's origin, in the first clip's units): where the frames
+        draw them."""
         return self._raw_positions(i, np.asarray(k, np.int64)) - self._origin
 
     def _survey(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

@@ -1,6 +1,7 @@
 """Camera choice, views and scale (issue 11): ``--camera auto`` keeps a wandering figure tall,
 ``--views`` shows one clip from several angles, mixed units are brought to one scale."""
 
+import dataclasses
 import json
 import re
 
@@ -183,3 +184,46 @@ def test_floor_at_a_given_height_in_the_first_clips_units(cli, tmp_path):
     assert floating(a).min() * a.views[0].stage.size == pytest.approx(lowest)
     result = run_bvhrender(WALK, "-o", tmp_path / "a.mp4", "--floor", "sideways")
     assert_one_line_error(result, "--floor", "auto, lowest or a height", status=2)
+
+
+def scaled(clip: Clip, factor: float, name: str) -> Clip:
+    """``clip`` in other units: every OFFSET and position channel times ``factor``."""
+    sk = dataclasses.replace(clip.skeleton, offsets=clip.skeleton.offsets * factor)
+    frames = clip.frames.copy()
+    for j, names in enumerate(sk.channels):
+        for k, channel in enumerate(names):
+            if channel.endswith("position"):
+                frames[:, sk.channel_index[j] + k] *= factor
+    return Clip(sk, frames, clip.frame_time, source=f"{name}.bvh")
+
+
+def drawn_heights(scene: Scene) -> list[float]:
+    return [float(np.ptp(scene.positions(i, [0])[0] @ scene.upv)) for i in range(len(scene.clips))]
+
+
+@pytest.mark.parametrize("layout", ["overlay", "side"])
+def test_clips_in_other_units_are_brought_to_the_first_clips_scale(layout):
+    walk = bvhrender.load(WALK)  # a 200-unit figure: centimetres
+    metres, odd = scaled(walk, 0.01, "metres"), scaled(walk, 1 / 7.3, "odd")  # odd: 27 units, no known unit
+    scene = Scene([walk, metres, odd], SMALL.replace(layout=layout, width=480))
+    assert scene.scales == pytest.approx([1.0, 100.0, 7.3])
+    assert drawn_heights(scene) == pytest.approx([drawn_heights(scene)[0]] * 3)
+    assert scene.notes[:2] == ["scale: metres x100 (metres to centimetres; --no-rescale keeps file units)",
+                               "scale: odd x7.3 (by figure height; --no-rescale keeps file units)"]
+    if layout == "side":  # one scale: every tile at one distance
+        assert len({round(float(np.linalg.norm(v.rig.base.eye - v.rig.base.target)), 6) for v in scene.views}) == 1
+    kept = Scene([walk, metres], SMALL.replace(layout=layout, rescale=False))
+    assert kept.scales == [1.0, 1.0] and drawn_heights(kept)[0] == pytest.approx(100 * drawn_heights(kept)[1])
+    assert not any(n.startswith("scale:") for n in kept.notes)
+
+
+def test_clips_in_one_unit_are_not_rescaled_and_distances_are_the_first_clips():
+    walk = bvhrender.load(WALK)
+    child = scaled(walk, 0.6, "child")  # 120 units: centimetres still
+    assert Scene([walk, child], SMALL).scales == [1.0, 1.0]
+    metres = scaled(walk, 0.01, "metres")
+    a = Scene([metres, walk], SMALL.replace(layout="overlay", floor=0.0, distance=8.0))  # metres: the first clip's
+    assert a.scales == [1.0, 0.01]
+    assert float(np.linalg.norm(a.views[0].rig.base.eye - a.views[0].rig.base.target)) == pytest.approx(8.0)
+    b = Scene([metres, walk], SMALL.replace(layout="overlay", floor=0.5, distance=8.0))
+    assert b.views[0].stage.ground - a.views[0].stage.ground == pytest.approx(0.5)  # half a metre
