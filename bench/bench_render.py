@@ -1,9 +1,10 @@
 """Rendering speed and memory, printed (``make bench``; never a pass/fail test).
 
 For a real 1,000+-frame capture at 640x480 and 1280x720, interleaved and repeated because the
-machine is noisy: frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only
-(the same frames pre-rendered, rgb24 through the same x264 settings), end to end, the ratio
-end-to-end / encode-only, and end to end with ``--camera follow``. Then a faithful minimal
+machine is noisy, for the still camera (``fit``) and the moving one (``follow``) side by side:
+frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only (the same frames
+pre-rendered, rgb24 through the same x264 settings), end to end, and the ratio end-to-end /
+encode-only. Then a faithful minimal
 matplotlib 3-D animation (skipped when matplotlib is missing), the time of a 10-frame clip from
 process start, and peak memory for a 100,000-frame 60-joint synthetic clip.
 
@@ -190,30 +191,32 @@ def main() -> None:
     out = os.path.join(tmp, "out.mp4")
     renderer = bvhrender.Renderer(*sizes[0])
     print(f"GL: {renderer.renderer}")
-    images = {}
-    for w, h in sizes:
-        images[(w, h)] = list(bvhrender.frames(clip, RenderOptions(width=w, height=h), renderer=renderer))
+    cameras = ("fit", "follow")  # the still camera and the moving one, whatever auto would choose
+    images = {(size, cam): list(bvhrender.frames(clip, RenderOptions(width=size[0], height=size[1], camera=cam),
+                                                 renderer=renderer))
+              for size in sizes for cam in cameras}
 
     results: dict[tuple, dict[str, list[float]]] = {s: {} for s in sizes}
     for _ in range(repeats):
         for w, h in sizes:
-            opts = RenderOptions(width=w, height=h)
             r = results[(w, h)]
-            r.setdefault("render-only", []).append(render_only(clip, opts, renderer))
-            r.setdefault("encode-only", []).append(encode_only(images[(w, h)], w, h, clip.fps, out))
-            r.setdefault("end-to-end", []).append(end_to_end(clip, opts, renderer, out))
-            r.setdefault("follow end-to-end", []).append(end_to_end(clip, opts.replace(camera="follow"), renderer, out))
-            r.setdefault("follow render-only", []).append(render_only(clip, opts.replace(camera="follow"), renderer))
+            for cam in cameras:
+                opts = RenderOptions(width=w, height=h, camera=cam)
+                r.setdefault(f"{cam} render-only", []).append(render_only(clip, opts, renderer))
+                r.setdefault(f"{cam} encode-only", []).append(encode_only(images[((w, h), cam)], w, h, clip.fps, out))
+                r.setdefault(f"{cam} end-to-end", []).append(end_to_end(clip, opts, renderer, out))
     del images
-    print(f"\nframes/s, median of {repeats} interleaved runs (min-max):")
+    print(f"\nframes/s, median of {repeats} interleaved runs (min-max); encode-only: the same frames, "
+          "rendered beforehand, as rgb24 through the same x264:")
     for (w, h), r in results.items():
         print(f"  {w}x{h}")
         for name, vals in r.items():
-            print(f"    {name:20s} {statistics.median(vals):7.0f}   ({min(vals):.0f}-{max(vals):.0f})")
-        ratios = [a / b for a, b in zip(r["end-to-end"], r["encode-only"])]
-        follow = [a / b for a, b in zip(r["follow end-to-end"], r["encode-only"])]
-        print(f"    {'ratio e2e/encode':20s} {statistics.median(ratios):7.2f}   (target >= 0.85)")
-        print(f"    {'ratio follow/encode':20s} {statistics.median(follow):7.2f}")
+            print(f"    {name:22s} {statistics.median(vals):7.0f}   ({min(vals):.0f}-{max(vals):.0f})")
+        for cam, target in (("fit", 0.95), ("follow", 0.9)):
+            ratio = [a / b for a, b in zip(r[f"{cam} end-to-end"], r[f"{cam} encode-only"])]
+            still = [a / b for a, b in zip(r[f"{cam} end-to-end"], r["fit encode-only"])]
+            print(f"    {cam + ' e2e/encode-only':22s} {statistics.median(ratio):7.2f}   (of the still frames' "
+                  f"encode-only: {statistics.median(still):.2f}; target >= {target})")
     renderer.release()
 
     mpl = matplotlib_fps(clip, 640, 480, out)

@@ -128,8 +128,11 @@ def render(
         order = [0]
     total = scene.length if order is None else 1
     r, own = _renderer(renderer, options, device)
-    # yuv420p made on the GPU is the cheapest to pipe; otherwise the RGBA readback as it is
-    fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok else "rgba"
+    # yuv420p made on the GPU is the cheapest to pipe when little changes a frame (a still
+    # camera converts only the figure's rectangle); under a moving camera, whose whole floor
+    # changes, ffmpeg's SIMD conversion of the RGBA readback is cheaper than llvmpipe's
+    still = all(v.rig.still for v in scene.views)
+    fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok and still else "rgba"
     sound = None if options.audio is None else audio.Track.placed(
         options.audio, scene.timelines[0].capture_time(0)[1], options.audio_offset.seconds(sources[0].frame_time),
         float(total / frame_rate(scene.fps)))

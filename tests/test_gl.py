@@ -15,6 +15,7 @@ from bvhrender.options import RenderOptions
 from conftest import WALK, ZOMBIE
 
 SMALL = RenderOptions(width=160, height=120)
+SMALL_SIZE = (SMALL.width, SMALL.height)
 
 
 @pytest.mark.parametrize("camera, layout", [("fit", "side"), ("follow", "side"), ("follow", "overlay"),
@@ -54,7 +55,7 @@ def test_everything_drawn_lies_in_the_footprint(path, camera, renderer):
 def test_shadows_reach_as_far_as_the_bound_says(walk, renderer):
     """With the bound shrunk to the capsules alone, shadow pixels fall outside it: the shadow
     part of the footprint is needed, so the test above would catch a shader reaching further."""
-    frame = bvhrender.prepare(walk, SMALL).frame(50)
+    frame = bvhrender.prepare(walk, SMALL, floor="lowest").frame(50)  # the floor under every foot: room below
     t = frame.tiles[0]
     renderer.draw(frame)
     with_figure = renderer.rgb().astype(int)
@@ -114,3 +115,23 @@ def test_renderers_sharing_a_thread_each_draw_their_own_frames(walk, renderer):
     np.testing.assert_array_equal(renderer.rgb(), before)
     renderer.draw(frame)
     np.testing.assert_array_equal(renderer.rgb(), before)
+
+
+@pytest.mark.parametrize("views", [None, ("front", "top")])
+def test_a_moving_grid_converted_line_by_line_gives_the_frames_yuv(walk, renderer, views):
+    """A follow camera redraws and converts only its grid lines: every frame's yuv420p bytes
+    must still be the whole frame's (against the CPU conversion of its pixels, every frame;
+    byte for byte against a renderer that converts the frame whole)."""
+    scene = bvhrender.prepare(walk, SMALL, camera="follow", views=views)
+    with gl.Renderer(*SMALL_SIZE) as fresh:
+        for frame in scene.frames():
+            renderer.draw(frame)
+            got = renderer.yuv420p().copy()
+            expected = yuv.from_rgb(renderer.rgb())
+            assert np.abs(got.astype(int) - expected).max() <= 2, frame.index
+            if frame.index % 40 == 7:
+                fresh.resize(SMALL_SIZE[0] + 8, SMALL_SIZE[1])  # a new size: every cache and byte made anew
+                fresh.resize(*SMALL_SIZE)
+                fresh.draw(frame)
+                np.testing.assert_array_equal(fresh.yuv420p(), got)
+                np.testing.assert_array_equal(fresh.rgb(), renderer.rgb())

@@ -137,12 +137,14 @@ class Renderer:
         drawn = None
         for rect in rects + [r for _, r in labels]:
             drawn = union(drawn, rect)
-        restore = self._background.update(frame, drawn)
+        plan = self._background.update(frame, drawn, direct=not self.msaa)
         self.ctx.enable_only(self._passes.gl.DEPTH_TEST)
         self.ctx.depth_func = "1"  # the restore writes the far plane's depth wherever it draws
         self._draw_fbo.use()
-        self._background.restore(self._draw_fbo, restore, multisampled=bool(self.msaa))
-        self._readback.changed(union(restore, drawn))
+        if plan.lines:
+            self._background.redraw_floor(self._draw_fbo, plan)
+        self._background.restore(self._draw_fbo, plan.restore, multisampled=bool(self.msaa))
+        self._readback.changed(union(plan.changed, drawn))
         for t, rect in zip(frame.tiles, rects):
             if rect is not None:
                 self._passes.figure(t, rect, self._background.texture)

@@ -3,12 +3,16 @@
 Two cached images of the frame: the *base* (sky and fogged floor), redrawn only when a camera
 turns or a floor changes (a follow camera only slides along the floor, taking its fog with it,
 so it never does), and the *background* (the base with its grid lines), redrawn only when a
-camera moves, over just the rows the floor covers. Each frame then copies back only the
-rectangle the figure touched last frame or touches now: its *footprint*, every capsule end
-projected with its radius and its shadow's reach on the floor.
+camera moves. Each frame then copies back only the rectangle the figure touched last frame or
+touches now: its *footprint*, every capsule end projected with its radius and its shadow's
+reach on the floor. When a camera slides along the floor (only the grid moves), the frame takes
+the whole base and its grid lines drawn straight into it, then the background is made the same:
+two whole-frame copies (memory copies, far cheaper than scissored ones on a CPU rasteriser).
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -16,6 +20,9 @@ from ..frame import Frame, Tile
 from .passes import SHADOW_BASE, SHADOW_HEIGHT, SHADOW_SPREAD, Passes, box, floor_axes, grid_reach
 
 Rect = tuple[int, int, int, int]  # x0, y0, x1, y1 in frame pixels, top-left origin
+# A restore larger than this share of the frame copies the whole frame: on llvmpipe a scissored
+# copy or clear costs ~10 ns a pixel, an unscissored one about what 4% of the frame scissored does.
+_WHOLE = 0.04
 
 
 def union(a: Rect | None, b: Rect | None) -> Rect | None:
@@ -78,6 +85,18 @@ def _same_base(a, b) -> bool:
         x[:3] == y[:3] and np.allclose(x[3], y[3], rtol=0, atol=1e-9) for x, y in zip(a, b))
 
 
+@dataclass(frozen=True)
+class Plan:
+    """What a frame does before its figures: ``Background.texture`` back over ``restore`` (the
+    footprints), or with ``lines``, a moving grid: the tiles' lines drawn anew over the base
+    (``Background.redraw_floor``). ``changed``: the pixels that differ from the last frame's
+    background (None: ``restore``)."""
+
+    restore: Rect | None
+    lines: tuple[Tile, ...] = ()
+    changed: Rect | None = None
+
+
 class Background:
     """The two cached images of one frame size, and what of them each frame must restore."""
 
@@ -97,15 +116,18 @@ class Background:
         for obj in (self._base_fbo, self._base_tex, self._fbo, self.texture):
             obj.release()
 
-    def update(self, frame: Frame, drawn: Rect | None) -> Rect | None:
+    def update(self, frame: Frame, drawn: Rect | None, direct: bool = False) -> Plan:
         """Bring the caches up to date for ``frame``, whose figures and labels will cover
-        ``drawn``; the rectangle of the frame to restore from ``texture`` before drawing them."""
+        ``drawn``; what the frame must restore and draw before them. ``direct``: a grid that
+        only moved (a camera sliding along the floor) is drawn into the frame itself over the
+        base (``redraw_floor``; not for multisampled frames, which cannot take a copy of the
+        single-sample base)."""
         tiles = frame.tiles
         views = [(t.camera, t.stage, t.viewport, t.fade, t.centre) for t in tiles]
         if self._views is not None and len(views) == len(self._views) and all(
                 a[0] is b[0] and a[1:] == b[1:] for a, b in zip(views, self._views)):
             restore, self._last = self._last, drawn  # the very cameras of the last frame: caches hold
-            return restore
+            return Plan(restore, (), restore)
         self._views = views
         base_key = [(t.stage, t.viewport, t.fade, np.concatenate([
             t.camera.view()[:3, :3].ravel(), t.camera.projection().ravel(),
@@ -113,6 +135,7 @@ class Background:
         grid_key = [tuple(t.centre) for t in tiles]
         restore = self._last
         full = (0, 0, self.width, self.height)
+        plan = None
         if not _same_base(base_key, self._base_key):
             self.ctx.enable_only(0)
             self._base_fbo.use()
@@ -124,18 +147,36 @@ class Background:
                 self._floor_rect = union(self._floor_rect, self._floor_rows(t))
             restore = full
         if self._grid_key != grid_key:
-            self.ctx.enable_only(0)
-            refresh = full if restore == full else self._floor_rect
-            self._fbo.use()  # first: moderngl keeps the scissor per framebuffer, the bound one's
-            self.ctx.scissor = (0, 0, 0, 0) if refresh is None else box(refresh)
-            self.ctx.copy_framebuffer(self._fbo, self._base_fbo)
-            self.ctx.scissor = None
-            for t in tiles:
-                self.passes.grid(t)
+            if direct and restore != full:  # only the grid moved: drawn in the frame
+                plan = Plan(None, tiles, union(union(restore, drawn), self._floor_rect))
+            else:
+                self._refresh(tiles)
+                restore = union(restore, self._floor_rect)
             self._grid_key = grid_key
-            restore = union(restore, self._floor_rect)
         self._last = drawn
-        return restore
+        return plan or Plan(restore, (), restore)
+
+    def _refresh(self, tiles) -> None:
+        """``texture`` made anew: the base with the tiles' grid lines (a whole-frame copy: see
+        ``_WHOLE``; outside the floor's rows the two are the same anyway)."""
+        self.ctx.enable_only(0)
+        self._fbo.use()
+        self.ctx.scissor = None
+        self.ctx.copy_framebuffer(self._fbo, self._base_fbo)
+        for t in tiles:
+            self.passes.grid(t)
+
+    def redraw_floor(self, target, plan: Plan) -> None:
+        """A moving grid (``plan.lines``) drawn into ``target`` over the whole base, then
+        ``texture`` made the same (the shadows read it); depth reset. Whole-frame copies: on a
+        CPU rasteriser a scissored one costs ~10 ns a pixel, an unscissored one a memory copy."""
+        self.ctx.scissor = None
+        target.clear(depth=1.0)
+        self.ctx.copy_framebuffer(target, self._base_fbo)
+        for t in plan.lines:
+            self.passes.grid(t)
+        self.ctx.copy_framebuffer(self._fbo, target)
+        target.use()
 
     def restore(self, target, rect: Rect | None, multisampled: bool) -> None:
         """The background back over ``rect`` of ``target``, depth reset: a scissored clear and
@@ -144,10 +185,14 @@ class Background:
         if rect is None:
             return
         self.ctx.viewport = (0, 0, self.width, self.height)
-        self.ctx.scissor = box(rect)
         if multisampled:
+            self.ctx.scissor = box(rect)
             self.passes.restore(self.texture)
+        elif (rect[2] - rect[0]) * (rect[3] - rect[1]) > _WHOLE * self.width * self.height:
+            target.clear(depth=1.0)  # the frame is the background outside rect: copy it all
+            self.ctx.copy_framebuffer(target, self._fbo)
         else:
+            self.ctx.scissor = box(rect)
             target.clear(depth=1.0, viewport=box(rect))
             self.ctx.copy_framebuffer(target, self._fbo)
         self.ctx.scissor = None
