@@ -17,15 +17,29 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-from .. import dataset
+from .. import dataset, files
 from ..encode import KINDS, check_frame_size
 from ..errors import OptionError
 from ..options import ReadOptions, RenderOptions, build
 from . import plan
 from .plan import Job
 from .pool import Pool, stoppable
-from .report import FAILED, RENDERED, SKIPPED, Record, Summary, check_writable, write_report
+from .report import (
+    FAILED,
+    RENDERED,
+    SKIPPED,
+    Record,
+    Summary,
+    check_writable,
+    kept_report,
+    key_of,
+    read_kept,
+    write_report,
+)
+
+PAGE = "index.html"  # ``batch --gallery``'s page, inside the output folder
 
 __all__ = ["FAILED", "RENDERED", "SKIPPED", "Record", "Summary", "default_jobs", "run", "write_report"]
 
@@ -104,6 +118,7 @@ def run(
     skip_existing: bool = False,
     report: str | os.PathLike | None = None,
     device: int | str | None = None,
+    gallery: bool = False,
     on_record: Callable[[Record], None] | None = None,
     on_frames: Callable[[int], None] | None = None,
     on_plan: Callable[[int], None] | None = None,
@@ -116,6 +131,11 @@ def run(
     spread the workers over every device) and a ``report`` path that cannot be written or would
     replace an input or an output. A file's failure is its record, never raised.
 
+    ``gallery``: a poster beside each output (``poster.py``), the run's report kept inside
+    ``out_dir`` (``report.kept_report``; files skipped by ``skip_existing`` take their details
+    from the reports kept there before) and, at the end, the page ``OUT/index.html`` of every
+    report kept there (``gallery.py``).
+
     ``on_plan(n)`` once the plan is made: n records are to come, through ``on_record(record)``
     as each file fails or is rendered (files skipped by ``skip_existing`` are only counted);
     ``on_frames(n)`` as frames are done. Ctrl-C (or SIGTERM, SIGHUP) stops the workers, each
@@ -124,11 +144,15 @@ def run(
     started = time.perf_counter()
     options, read = build(options, read)
     shard = _check_usage(out_dir, fmt, pattern, shard, options, jobs, device, report)
-    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard)
+    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, posters=gallery)
     if report is not None and (replaced := the_plan.replaces(report)) is not None:
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
+    if gallery and (replaced := the_plan.replaces(Path(out_dir, PAGE))) is not None:
+        raise OptionError("gallery", f"its page {os.fspath(Path(out_dir, PAGE))!r} would replace {replaced}")
+    kept = read_kept(out_dir) if gallery and os.path.isdir(out_dir) else {}  # a bad one fails now, not at the end
 
     todo, records = plan.settle(the_plan.jobs, skip_existing)
+    records = [r.carried(kept[key_of(r)]) if key_of(r) in kept else r for r in records]
     todo, refused, made = plan.make_folders(todo, out_dir) if todo else ([], [], [])
     failed = the_plan.failed + refused
     records += failed
@@ -152,7 +176,19 @@ def run(
     summary = Summary.of(records, time.perf_counter() - started)
     if report is not None:
         write_report(report, records, summary)
+    if gallery:
+        _keep(out_dir, shard, records, summary)
     return summary
+
+
+def _keep(out_dir: str | os.PathLike, shard: tuple[int, int] | None, records: list[Record], summary: Summary) -> None:
+    """The run's report kept inside ``out_dir``, then the page of every report kept there."""
+    from ..gallery import write_page
+
+    kept = kept_report(out_dir, shard)
+    files.make_folders(kept.parent)
+    write_report(kept, records, summary, root=out_dir)
+    write_page(out_dir)
 
 
 def _render(todo: list[Job], options: RenderOptions, read: ReadOptions, devices: list[int | None],

@@ -15,7 +15,7 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
-from .. import dataset, files
+from .. import dataset, files, poster
 from ..encode import Output
 from ..errors import OutputError
 from .report import SKIPPED, Record, failure
@@ -31,6 +31,7 @@ class Job:
     input: str
     output: str
     size: int  # the BVH's bytes: its length, near enough to balance the workers
+    poster: str | None = None  # where its poster goes (``batch --gallery``), beside the output
 
     @property
     def sequence(self) -> bool:
@@ -123,9 +124,10 @@ def _size(path: str) -> int:
 
 
 def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, pattern: str = dataset.DEFAULT_GLOB,
-         shard: tuple[int, int] | None = None) -> Plan:
-    """The plan for shard ``shard`` (K, N) of the files under ``in_dir`` (all with None). Reads
-    only: nothing is written or removed."""
+         shard: tuple[int, int] | None = None, posters: bool = False) -> Plan:
+    """The plan for shard ``shard`` (K, N) of the files under ``in_dir`` (all with None), each
+    job with a poster beside its output when ``posters``. Reads only: nothing is written or
+    removed."""
     relatives = _captures(in_dir, out_dir, pattern)
     inputs, outputs = _Places(), _Places()
     targets: dict[PurePosixPath, Path] = {}  # a video, or a sequence's folder
@@ -144,6 +146,10 @@ def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, patter
         else:
             outputs.add_file(target, output.path)
     clashes = dataset.collisions(targets)
+
+    def poster_of(rel: PurePosixPath) -> str:
+        return poster.path_for(targets[rel], SUFFIXES[fmt])
+
     jobs, failed = [], []
     for rel in relatives:
         if shard is not None and not dataset.in_shard(rel, *shard):
@@ -158,8 +164,11 @@ def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, patter
         elif (replaced := inputs.replaced_by(output)) is not None:
             failed.append(failure(source, output.path, f"its output {output.path!r} would replace the input "
                                                        f"{replaced!r}"))
+        elif posters and (replaced := inputs.replaced_by(poster_of(rel))) is not None:
+            failed.append(failure(source, output.path, f"its poster {poster_of(rel)!r} would replace the input "
+                                                       f"{replaced!r}"))
         else:
-            jobs.append(Job(source, output.path, _size(source)))
+            jobs.append(Job(source, output.path, _size(source), poster_of(rel) if posters else None))
     jobs.sort(key=lambda job: (-job.size, os.fsencode(job.input)))
     return Plan(jobs, failed, inputs, outputs)
 
@@ -168,14 +177,19 @@ def settle(jobs: list[Job], skip_existing: bool) -> tuple[list[Job], list[Record
     """Sweep each output folder once (dead runs' temporaries go, a set a dead run was swapping
     is made whole again: before its age is judged), then the jobs still to do and the records
     of those skipped as up to date."""
-    for folder in dict.fromkeys(job.folder for job in jobs):
+    for folder in dict.fromkeys(f for job in jobs for f in (job.folder, job.holder)):
         files.sweep(folder)
     if not skip_existing:
         return jobs, []
     todo, skipped = [], []
     for job in jobs:
         (skipped if job.up_to_date() else todo).append(job)
-    return todo, [Record(job.input, job.output, SKIPPED) for job in skipped]
+    return todo, [Record(job.input, job.output, SKIPPED, poster=job.poster if _exists(job.poster) else None)
+                  for job in skipped]
+
+
+def _exists(path: str | None) -> bool:
+    return path is not None and os.path.isfile(path)
 
 
 def make_folders(jobs: list[Job], out_dir: str | os.PathLike) -> tuple[list[Job], list[Record], list[Path]]:

@@ -109,8 +109,8 @@ class _Slot:
         nothing once the folder is gone), so the sweep is repeated until it finds nothing."""
         if self.job is None:
             return
-        for _ in range(_SWEEPS):
-            if not files.sweep(self.job.folder, pid=self.process.pid):
+        for _ in range(_SWEEPS):  # the holder too: a poster is written beside a sequence's folder
+            if not any([files.sweep(f, pid=self.process.pid) for f in {self.job.folder, self.job.holder}]):
                 break
 
 

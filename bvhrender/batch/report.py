@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import os
-from collections.abc import Iterable
-from dataclasses import asdict, dataclass
+from collections.abc import Iterable, Mapping
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
 
 from .. import files
 from ..errors import BVHRenderError, OptionError
@@ -12,9 +15,17 @@ from ..errors import BVHRenderError, OptionError
 RENDERED, SKIPPED, FAILED = "rendered", "skipped", "failed"
 
 
+# What ``info`` says about a capture, kept per file for the gallery: Record field -> ``describe`` key.
+DETAILS = {"clip_frames": "frames", "fps": "fps", "duration": "duration", "joints": "joints",
+           "up_axis": "up_axis", "units": "units_guess"}
+
+
 @dataclass(frozen=True)
 class Record:
-    """One file's line of the report. ``output`` is None when no output name could be made."""
+    """One file's line of the report. ``output`` is None when no output name could be made.
+    ``frames`` and ``seconds``: what this run rendered, in how long. The rest describe the
+    capture as ``info`` does (None where unknown: a failure, or a file skipped with no earlier
+    report to take them from), the camera the render used, and the poster, when one was made."""
 
     input: str
     output: str | None
@@ -22,6 +33,33 @@ class Record:
     error: str | None = None
     frames: int = 0
     seconds: float = 0.0
+    clip_frames: int | None = None
+    fps: float | None = None
+    duration: float | None = None
+    joints: int | None = None
+    up_axis: str | None = None
+    units: str | None = None
+    camera: str | None = None
+    poster: str | None = None
+    caption: str | None = None
+
+    def carried(self, earlier: Mapping[str, Any]) -> Record:
+        """This skipped record with an earlier report's details of the same file (its rendered
+        frames, description, camera, caption) where it has none of its own."""
+        return replace(self, **_missing(asdict(self), earlier, CARRIED))
+
+
+CARRIED = ("frames", *DETAILS, "camera", "caption")  # what a skipped file takes from its earlier record
+
+
+def _missing(own: Mapping[str, Any], earlier: Mapping[str, Any], fields: Iterable[str]) -> dict[str, Any]:
+    """The ``fields`` that ``own`` lacks (None, or no frames) and ``earlier`` has."""
+    return {f: earlier[f] for f in fields if own.get(f) in (None, 0) and earlier.get(f) is not None}
+
+
+def details(summary: Mapping[str, Any]) -> dict[str, Any]:
+    """The Record fields taken from ``info.describe``'s dict."""
+    return {field: summary.get(key) for field, key in DETAILS.items()}
 
 
 def failure(input: str, output: str | None, error: BaseException | str, seconds: float = 0.0) -> Record:
@@ -48,7 +86,8 @@ class Summary:
     def of(cls, records: Iterable[Record], seconds: float) -> Summary:
         records = list(records)
         count = {status: sum(r.status == status for r in records) for status in (RENDERED, SKIPPED, FAILED)}
-        return cls(**count, frames=sum(r.frames for r in records), seconds=seconds)
+        frames = sum(r.frames for r in records if r.status == RENDERED)  # a skipped file's are an earlier run's
+        return cls(**count, frames=frames, seconds=seconds)
 
     @property
     def fps(self) -> float:
@@ -74,9 +113,83 @@ def check_writable(path: str | os.PathLike) -> None:
         raise OptionError("report", f"cannot write {path!r}: {e.strerror}") from None
 
 
-def write_report(path: str | os.PathLike, records: list[Record], summary: Summary) -> None:
+def write_report(path: str | os.PathLike, records: list[Record], summary: Summary,
+                 root: str | os.PathLike | None = None) -> None:
     """``{"summary": {...}, "files": [record, ...]}``, atomically: a reader sees the old report or
-    the new one, and a full disk is an ``OutputError`` naming the report, with no temporary left."""
-    doc = {"summary": {**asdict(summary), "frames_per_second": round(summary.fps, 3)},
-           "files": [asdict(r) for r in records]}
+    the new one, and a full disk is an ``OutputError`` naming the report, with no temporary left.
+
+    ``root``: the output folder, for a report kept inside it (the gallery's). The report then
+    says where that folder is from its own (``"root"``) and each file's output and poster
+    relative to it (``"rel_output"``, ``"rel_poster"``), so the folder can be moved."""
+    doc: dict[str, Any] = {"summary": {**asdict(summary), "frames_per_second": round(summary.fps, 3)},
+                           "files": [asdict(r) for r in records]}
+    if root is not None:
+        doc["root"] = _relative(root, os.path.dirname(os.path.abspath(path)))
+        for entry in doc["files"]:
+            for field in ("output", "poster"):
+                entry["rel_" + field] = _relative(entry[field], root) if entry[field] else None
     files.write_json(path, doc)
+
+
+def _relative(path: str | os.PathLike, start: str | os.PathLike) -> str:
+    return Path(os.path.relpath(os.path.abspath(path), os.path.abspath(start))).as_posix()
+
+
+# -- reports kept inside an output folder (``batch --gallery``), read back by the gallery ------
+FOLDER = ".bvhrender"  # inside the output folder: the reports of the runs into it
+PAGE = "index.html"  # the gallery's page, by default, inside the folder it shows
+
+
+def kept_report(out_dir: str | os.PathLike, shard: tuple[int, int] | None) -> Path:
+    """Where a run into ``out_dir`` keeps its report: one per shard, so shards never overwrite
+    each other's (``report.json``; ``report-3-of-16.json`` for shard 3 of 16)."""
+    return Path(out_dir, FOLDER, "report.json" if shard is None else f"report-{shard[0]}-of-{shard[1]}.json")
+
+
+def _key(entry: Mapping[str, Any]) -> str:
+    return os.path.normpath(entry["output_path"] or os.path.abspath(entry["input"]))
+
+
+def _entries(report: Path) -> list[dict[str, Any]]:
+    """The files of one kept report, each with ``output_path`` and ``poster_path`` resolved
+    from where the report lies (None where it has none); ``BVHRenderError`` naming the report
+    when it is not one."""
+    try:
+        doc = json.loads(report.read_bytes())
+        root = report.parent / doc.get("root", "..")
+        found = []
+        for entry in doc["files"]:
+            entry = dict(entry)
+            for field in ("output", "poster"):
+                rel = entry.get("rel_" + field)
+                entry[field + "_path"] = os.path.abspath(root / rel) if isinstance(rel, str) else None
+            if not isinstance(entry.get("input"), str) or entry.get("status") not in (RENDERED, SKIPPED, FAILED):
+                raise ValueError("a file without its input or status")
+            found.append(entry)
+        return found
+    except OSError as e:
+        raise BVHRenderError(f"{report}: cannot read the report: {e.strerror or e}") from None
+    except (ValueError, KeyError, TypeError, AttributeError) as e:
+        raise BVHRenderError(f"{report}: not a bvhrender batch report ({type(e).__name__}: {e})") from None
+
+
+def read_kept(folder: str | os.PathLike) -> dict[str, dict[str, Any]]:
+    """Every kept report under ``folder`` (a sharded run's, runs into sub-folders) merged: one
+    entry per file, keyed by its output's absolute path (its input's where it has none). A
+    newer report's entry wins; a skipped one takes the details it lacks from the entry it
+    replaces, so a ``--skip-existing`` rerun keeps them."""
+    reports = sorted(Path(folder).glob(f"**/{FOLDER}/report*.json"), key=lambda p: (p.stat().st_mtime_ns, str(p)))
+    merged: dict[str, dict[str, Any]] = {}
+    for report in reports:
+        for entry in _entries(report):
+            key = _key(entry)
+            earlier = merged.get(key)
+            if earlier is not None and entry["status"] == SKIPPED:
+                entry = {**entry, **_missing(entry, earlier, (*CARRIED, "poster_path"))}
+            merged[key] = entry
+    return merged
+
+
+def key_of(record: Record) -> str:
+    """The key ``read_kept`` gives this record's file."""
+    return _key({"output_path": os.path.abspath(record.output) if record.output else None, "input": record.input})

@@ -16,13 +16,16 @@ import signal
 import time
 from multiprocessing.connection import Connection
 
-from .. import signals
+from .. import poster, signals
+from ..clip import load
+from ..encode import GIF_MAX_FPS
 from ..errors import BVHRenderError
 from ..gl import Renderer
+from ..info import describe
 from ..options import ReadOptions, RenderOptions
 from ..pipeline import render
 from .plan import Job
-from .report import RENDERED, Record, failure
+from .report import RENDERED, Record, details, failure
 
 REPORT_EVERY_S = 0.1  # frames are reported at most this often: a message per frame costs more than a frame
 
@@ -60,14 +63,20 @@ class _FrameReporter:
 
 
 def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Renderer, conn: Connection) -> Record:
-    """One file to its record. Nothing is removed first: the sink replaces the output only once
-    the new one is complete, so a failed re-render leaves the old output as it was."""
+    """One file to its record (with what ``info`` says of it), and its poster when the job has
+    one. Nothing is removed first: the sink replaces the output only once the new one is
+    complete, so a failed re-render leaves the old output as it was."""
     started = time.perf_counter()
     try:
-        stats = render(job.input, job.output, options, read=read, renderer=renderer, progress=_FrameReporter(conn))
+        clip = load(job.input, read)
+        stats = render(clip, job.output, options, read=read, renderer=renderer, progress=_FrameReporter(conn))
+        if job.poster is not None:
+            poster.write(job.poster, clip, options, renderer, GIF_MAX_FPS if job.output.endswith(".gif") else None)
+        about = details(describe(clip))
     except Exception as e:  # one bad file never stops the rest
         return failure(job.input, job.output, e, time.perf_counter() - started)
-    return Record(job.input, job.output, RENDERED, None, stats.frames, round(time.perf_counter() - started, 3))
+    return Record(job.input, job.output, RENDERED, None, stats.frames, round(time.perf_counter() - started, 3),
+                  **about, camera=options.camera, poster=job.poster)
 
 
 def serve(conn: Connection, options: RenderOptions, read: ReadOptions, device: int | None) -> None:

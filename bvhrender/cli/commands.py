@@ -12,7 +12,7 @@ import click
 
 from ..options import ReadOptions, RenderOptions
 from . import cli, params
-from .common import PICTURE, READ, VIDEO, explicit_fields, shared
+from .common import PICTURE, QUIET, READ, VIDEO, explicit_fields, shared
 
 
 def _progress(quiet: bool, unit: str = "frames", label: str = ""):
@@ -76,10 +76,12 @@ def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
               help="Render only shard K of N (K from 0 to N-1), chosen by a hash of each relative path.")
 @click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
+@click.option("--gallery", is_flag=True,
+              help="Also a poster per clip, the run's report in OUT_DIR/.bvhrender/ and the page OUT_DIR/index.html.")
 @shared(PICTURE, VIDEO, READ, device_all=True)
 def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None, shard: tuple[int, int] | None,
-                  skip_existing: bool, report: str | None, options: RenderOptions, read: ReadOptions, quiet: bool,
-                  device: int | str | None) -> None:
+                  skip_existing: bool, report: str | None, gallery: bool, options: RenderOptions, read: ReadOptions,
+                  quiet: bool, device: int | str | None) -> None:
     """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
     from .. import batch
     from ..progress import Bar
@@ -99,14 +101,32 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
 
     try:
         summary = batch.run(in_dir, out_dir, options, read, fmt=fmt, pattern=pattern, jobs=jobs, shard=shard,
-                            skip_existing=skip_existing, report=report, device=device, on_plan=planned,
+                            skip_existing=skip_existing, report=report, device=device, gallery=gallery, on_plan=planned,
                             on_frames=lambda n: bar.advance(frames=n), on_record=recorded)
     finally:
         bar.close()
     if not quiet:
         click.echo(summary.line(), err=True)
+        if gallery:
+            click.echo(f"wrote {os.path.join(out_dir, batch.PAGE)}", err=True)
     if summary.failed:
         sys.exit(1)
+
+
+@cli.command("gallery")
+@click.argument("folder", type=click.Path(file_okay=False, exists=True))
+@click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
+              help="The page, an .html file [default: FOLDER/index.html].")
+@click.option(*QUIET[0], **QUIET[1])
+def gallery_command(folder: str, output: str | None, quiet: bool) -> None:
+    """Write one self-contained HTML page of the clips rendered into FOLDER by ``batch --gallery``
+    (every report kept under it, merged: shards, reruns), without rendering again."""
+    from ..gallery import check_output, write_page
+
+    page = check_output(folder, output)
+    count = write_page(folder, page)
+    if not quiet:
+        click.echo(f"wrote {page}: {count} clip{'s' if count != 1 else ''}", err=True)
 
 
 @cli.command("check")
