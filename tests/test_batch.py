@@ -76,8 +76,10 @@ def test_report_and_summary(tmp_path):
     assert summary.line().startswith("rendered 1, skipped 1, failed 1 in 2.0 s")
     write_report(tmp_path / "run.json", records, summary)
     doc = json.loads((tmp_path / "run.json").read_text())
-    assert doc["files"][1] == {"input": "b.bvh", "output": "b.mp4", "status": "failed",
-                               "error": "b.bvh:3: bad", "frames": 0, "seconds": 0.1}
+    old = {"input": "b.bvh", "output": "b.mp4", "status": "failed", "error": "b.bvh:3: bad", "frames": 0,
+           "seconds": 0.1}  # the first report's fields, as they were: the gallery's details only add to them
+    assert {key: doc["files"][1][key] for key in old} == old
+    assert doc["files"][1]["joints"] is None and "rel_output" not in doc["files"][1]
     assert doc["summary"]["failed"] == 1 and doc["summary"]["frames_per_second"] == 50.0
     assert [p.name for p in tmp_path.iterdir()] == ["run.json"]
 

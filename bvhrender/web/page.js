@@ -116,7 +116,7 @@
       + '<span class="badge"></span></div><div class="meta"><div class="name"></div><div class="path"></div>'
       + '<div class="facts"></div><div class="caption"></div><div class="error"></div></div>'; // fixed markup only
     node.addEventListener("mouseenter", () => { node.hovered = true; start(node); });
-    node.addEventListener("mouseleave", () => { node.hovered = false; if (!node.inView) stop(node); });
+    node.addEventListener("mouseleave", () => { node.hovered = false; if (node.inView) unflip(node); else stop(node); });
     node.addEventListener("click", () => { select(node.pos); open(); });
     return node;
   }
@@ -169,7 +169,12 @@
 
   function start(node) {
     const c = node.clip;
-    if (node.playing || !c || !c.src) return;
+    if (!c || !c.src) return;
+    if (c.kind === "png") { // a sequence flips through its frames only while hovered: many at once would flood
+      if (node.hovered && !node.flip) node.flip = flipper($(".poster", node), c);
+      return;
+    }
+    if (node.playing) return;
     node.playing = true;
     if (c.kind === "mp4") {
       const video = node.video || (node.video = Object.assign(document.createElement("video"),
@@ -179,12 +184,18 @@
       video.play().catch(() => {}); // a page without a user gesture may play muted video only
     } else if (c.kind === "gif") {
       $(".poster", node).src = c.src;
-    } else if (c.kind === "png" && node.hovered) {
-      node.flip = flipper($(".poster", node), c);
     }
   }
 
+  function unflip(node) {
+    if (!node.flip) return;
+    clearInterval(node.flip);
+    node.flip = null;
+    $(".poster", node).src = node.clip.poster || node.clip.src;
+  }
+
   function stop(node) {
+    unflip(node);
     if (!node.playing) return;
     node.playing = false;
     if (node.video) {
@@ -193,9 +204,7 @@
       node.video.load(); // frees its decoder
       node.video.remove();
     }
-    if (node.flip) { clearInterval(node.flip); node.flip = null; }
-    const c = node.clip;
-    if (c && c.kind !== "mp4") $(".poster", node).src = c.poster || c.src;
+    if (node.clip.kind === "gif") $(".poster", node).src = node.clip.poster || node.clip.src;
   }
 
   function flipper(img, c) {
@@ -241,8 +250,8 @@
       const img = Object.assign(document.createElement("img"), { src: c.src, alt: "" });
       stage.appendChild(img);
       if (c.kind === "png") viewFlip = flipper(img, c);
-    } else if (c.poster) {
-      stage.appendChild(Object.assign(document.createElement("img"), { src: c.poster, alt: "" }));
+    } else {
+      stage.appendChild(Object.assign(document.createElement("p"), { className: "error", textContent: c.error || "" }));
     }
     $(".name", viewer).textContent = c.name;
     $(".caption", viewer).textContent = c.caption || "";
