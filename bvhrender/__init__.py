@@ -1,7 +1,7 @@
 """bvhrender: BVH motion capture to video and images, headless, fast and exact.
 
     import bvhrender
-    clip = bvhrender.load("walk.bvh")           # a Clip of NumPy arrays
+    clip = bvhrender.load("walk.bvh")           # a Clip of NumPy arrays (also .npy/.npz joint arrays)
     xyz = clip.world_positions()                # (frames, points, 3)
     bvhrender.render(clip, "walk.mp4", style="sticks")
     for image in bvhrender.frames(clip[:10]):   # (H, W, 3) uint8
@@ -23,7 +23,8 @@ __version__ = "0.1.0"
 _EXPORTS = {
     "BVHError": "errors", "BVHRenderError": "errors", "OptionError": "errors", "OutputError": "errors",
     "RenderError": "errors",
-    "Clip": "clip", "load": "clip", "loads": "clip",
+    "Clip": "clip", "loads": "clip", "load": "readers", "Samples": "readers",
+    "JointClip": "joints", "from_joints": "joints", "Motion": "motion", "InputError": "errors",
     "ReadOptions": "options", "RenderOptions": "options", "Time": "options",
     "Scene": "scene", "prepare": "scene",
     "Renderer": "gl",
@@ -31,16 +32,20 @@ _EXPORTS = {
     "Skeleton": "skeleton",
 }
 __all__ = [
-    "BVHError", "BVHRenderError", "Clip", "OptionError", "OutputError", "ReadOptions", "RenderError", "RenderOptions",
-    "RenderStats", "Renderer", "Scene", "Skeleton", "Time", "frames", "load", "loads", "prepare", "render",
+    "BVHError", "BVHRenderError", "Clip", "InputError", "JointClip", "Motion", "OptionError", "OutputError",
+    "ReadOptions", "RenderError", "RenderOptions", "RenderStats", "Renderer", "Samples", "Scene", "Skeleton", "Time",
+    "frames", "from_joints", "load", "loads", "prepare", "render",
 ]
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
-    from .clip import Clip, load, loads
-    from .errors import BVHError, BVHRenderError, OptionError, OutputError, RenderError
+    from .clip import Clip, loads
+    from .errors import BVHError, BVHRenderError, InputError, OptionError, OutputError, RenderError
     from .gl import Renderer
+    from .joints import JointClip, from_joints
+    from .motion import Motion
     from .options import ReadOptions, RenderOptions, Time
     from .pipeline import RenderStats, frames, render
+    from .readers import Samples, load
     from .scene import Scene, prepare
     from .skeleton import Skeleton
 

@@ -29,11 +29,11 @@ from pathlib import Path, PurePosixPath
 import numpy as np
 
 from . import dataset, files, golden, imagediff
-from .clip import load
 from .dataset import DEFAULT_GLOB
 from .errors import BVHRenderError, RenderError
 from .gl import Renderer
 from .golden import Settings, frame_file
+from .readers import load
 from .scene import Scene
 from .timeline import evenly_spaced
 

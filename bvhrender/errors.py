@@ -14,8 +14,9 @@ class BVHRenderError(Exception):
     """Base of every error the library raises for bad input, bad options or a failed render."""
 
 
-class BVHError(BVHRenderError, ValueError):
-    """Malformed BVH input; the message reads ``clip.bvh:42: what is wrong``."""
+class InputError(BVHRenderError, ValueError):
+    """An input file that cannot be read as what it claims to be; the message reads
+    ``clip.bvh:42: what is wrong`` (``file: what is wrong`` where no line applies)."""
 
     def __init__(self, message: str, source: str | PathLike | None = None, line: int | None = None):
         self.reason = message
@@ -25,6 +26,10 @@ class BVHError(BVHRenderError, ValueError):
         if line is not None:
             where = f"{where}:{line}"
         super().__init__(f"{where}: {message}")
+
+
+class BVHError(InputError):
+    """Malformed BVH input: ``clip.bvh:42: what is wrong``."""
 
 
 class OptionError(BVHRenderError, ValueError):

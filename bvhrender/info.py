@@ -8,6 +8,8 @@ from typing import Any
 import numpy as np
 
 from .clip import Clip
+from .joints import JointClip
+from .motion import Motion
 
 # Figure heights that a standing person has in each unit; the first match names the guess.
 _UNIT_GUESSES = (
@@ -27,22 +29,25 @@ def guess_units(height: float) -> str:
     return "unknown"
 
 
-def describe(clip: Clip) -> dict[str, Any]:
+def describe(clip: Motion) -> dict[str, Any]:
     """Everything ``info`` prints, JSON-ready."""
     sk = clip.skeleton
     joints = [i for i in range(len(sk)) if not sk.is_end_site[i]]
-    orders = Counter(
-        "".join(c[0] for c in sk.channels[j] if c.endswith("rotation")) or "-" for j in joints
-    )
     lo, hi = clip.bounds()
     height = clip.figure_height()
-    return {
+    out: dict[str, Any] = {
         "file": clip.source,
+        "kind": "bvh" if isinstance(clip, Clip) else "joints",
         "joints": len(joints),
         "end_sites": int(sk.is_end_site.sum()),
         "roots": [sk.names[r] for r in sk.roots],
-        "channels": sk.num_channels,
-        "rotation_orders": dict(orders.most_common()),
+    }
+    if isinstance(clip, Clip):
+        orders = Counter("".join(c[0] for c in sk.channels[j] if c.endswith("rotation")) or "-" for j in joints)
+        out.update(channels=sk.num_channels, rotation_orders=dict(orders.most_common()))
+    if isinstance(clip, JointClip):
+        out.update(skeleton=clip.rig_reason, fps_source=clip.fps_reason, caption=clip.caption)
+    out.update({
         "frames": clip.num_frames,
         "frame_time": clip.frame_time,
         "fps": clip.fps,
@@ -51,21 +56,31 @@ def describe(clip: Clip) -> dict[str, Any]:
         "up_axis": clip.up_axis(),
         "figure_height": height,
         "units_guess": guess_units(height),
-        "position_readings": clip.position_readings,
+        "position_readings": getattr(clip, "position_readings", {}),
         "names": list(sk.names),
         "parents": sk.parents.tolist(),
-    }
+    })
+    return out
 
 
 def format_text(summary: dict[str, Any]) -> str:
     """The human-readable form of ``describe``'s dict."""
     fmt = lambda v: np.array2string(np.asarray(v), precision=3, suppress_small=True, separator=", ")  # noqa: E731
-    orders = ", ".join(f"{order} x{n}" for order, n in summary["rotation_orders"].items())
     lines = [
         f"file:        {summary['file']}",
         f"joints:      {summary['joints']} ({summary['end_sites']} end sites, roots: {', '.join(summary['roots'])})",
-        f"channels:    {summary['channels']} (rotation orders: {orders})",
-        f"frames:      {summary['frames']} at {summary['fps']:.6g} fps (frame time {summary['frame_time']:.9g} s)",
+    ]
+    if "channels" in summary:
+        orders = ", ".join(f"{order} x{n}" for order, n in summary["rotation_orders"].items())
+        lines.append(f"channels:    {summary['channels']} (rotation orders: {orders})")
+    rate = f"{summary['fps']:.6g} fps (frame time {summary['frame_time']:.9g} s)"
+    if "skeleton" in summary:
+        lines.append(f"skeleton:    {summary['skeleton']}")
+        rate = f"{summary['fps']:.6g} fps ({summary['fps_source']}; --input-fps to change)"
+    if summary.get("caption"):
+        lines.append(f"caption:     {summary['caption']}")
+    lines += [
+        f"frames:      {summary['frames']} at {rate}",
         f"duration:    {summary['duration']:.3f} s",
         f"bounds:      min {fmt(summary['bounds']['min'])}  max {fmt(summary['bounds']['max'])}",
         f"up axis:     {summary['up_axis'].upper()} (figure about {summary['figure_height']:.4g} units tall: "

@@ -1,5 +1,6 @@
 """Frame labels: each clip's name, and with ``label`` the capture's own frame and time, in the
-built-in font. A label's fixed part is fitted to its tile and rasterised once per render; only
+built-in font; a title across the top and each clip's caption (a generated sample's prompt),
+word-wrapped. A label's fixed part is fitted to its tile and rasterised once per render; only
 the stamp (``frame 51  2.13 s``) is drawn per frame.
 """
 
@@ -14,6 +15,7 @@ from .frame import Label
 from .timeline import Timeline
 
 TEXT_COLOR = (0.93, 0.93, 0.93)
+MAX_CAPTION_LINES = 4  # a longer prompt ends in "..." on the last line
 
 
 def label_scale(height: int) -> int:
@@ -28,6 +30,32 @@ def fit(text: str, width: int, scale: int, keep: int = 0) -> str:
     if len(text) <= room:
         return text
     return text[: room - 3] + "..." if room > 3 else text[:room]
+
+
+def wrap(text: str, width: int, scale: int, lines: int = MAX_CAPTION_LINES) -> str:
+    """``text`` broken into lines at most ``width`` pixels wide (at words where it can, inside a
+    word too long for a line), at most ``lines`` of them, the last shortened with "..."."""
+    room = max(1, (width // scale + 1) // ADVANCE)
+    out: list[str] = []
+    for paragraph in text.splitlines() or [""]:
+        line = ""
+        for word in paragraph.split():
+            while len(word) > room:  # a word longer than the line is cut where the line ends
+                if line:
+                    out.append(line)
+                out.append(word[:room])
+                line, word = "", word[room:]
+            if not line:
+                line = word
+            elif len(line) + 1 + len(word) <= room:
+                line += " " + word
+            else:
+                out.append(line)
+                line = word
+        out.append(line)
+    if len(out) > lines:
+        out = out[: lines - 1] + [fit(" ".join(out[lines - 1 :]), width, scale)]
+    return "\n".join(out)
 
 
 def stamp(clock: Timeline, k: int) -> str:
@@ -49,34 +77,50 @@ class _Part:
 class Labels:
     """The labels of every frame of one render.
 
-    ``names``/``colors``: per clip; ``tiles``: (viewport, clip indices) per tile; ``overlay``:
-    all clips in one tile, a line per name in the clip's colour; ``stamped``: add the stamp.
+    ``names``/``colors``/``captions``: per clip; ``tiles``: (viewport, clip indices) per tile;
+    ``overlay``: all clips in one tile, a line per name in the clip's colour; ``stamped``: add
+    the stamp; ``title``: a caption across the top of the frame.
     """
 
     def __init__(self, names: list[str], colors: list, clocks: list[Timeline], tiles: list,
-                 width: int, height: int, *, overlay: bool, stamped: bool, length: int):
+                 width: int, height: int, *, overlay: bool, stamped: bool, length: int,
+                 captions: list[str | None] | None = None, title: str | None = None):
         sc = self.scale = label_scale(height)
         margin = 6 * sc
+        captions = captions or [None] * len(names)
         self.parts: list[_Part] = []
+        top = 5 * sc
+        if title:
+            top = self._text(wrap(title, width - 2 * margin, sc), margin, top, width - 2 * margin) + 3 * sc
         if overlay:
             room = width - 2 * margin
             for n, (name, col) in enumerate(zip(names, colors)):
-                self.parts.append(_Part(margin, 5 * sc + n * LINE_HEIGHT * sc, text_mask(fit(name, room, sc), sc),
+                self.parts.append(_Part(margin, top + n * LINE_HEIGHT * sc, text_mask(fit(name, room, sc), sc),
                                         None, room, col))
             if stamped:
-                self.parts.append(_Part(margin, 5 * sc + len(names) * LINE_HEIGHT * sc, None, clocks[0], room,
+                self.parts.append(_Part(margin, top + len(names) * LINE_HEIGHT * sc, None, clocks[0], room,
                                         TEXT_COLOR))
             return
-        if not (len(tiles) > 1 or stamped):
-            return
+        named = len(tiles) > 1 or stamped
         for vp, group in tiles:
             i = group[0]
             room = vp[2] - 2 * margin
-            keep = len("  " + stamp(clocks[i], length - 1)) if stamped else 0  # the widest stamp
-            name = fit(names[i], room, sc, keep)
-            mask = text_mask(name + ("  " if stamped else ""), sc) if name else None
-            self.parts.append(_Part(vp[0] + margin, vp[1] + 5 * sc, mask, clocks[i] if stamped else None, room,
-                                    TEXT_COLOR))
+            y = max(vp[1] + 5 * sc, top if vp[1] == 0 else 0)
+            if named:
+                keep = len("  " + stamp(clocks[i], length - 1)) if stamped else 0  # the widest stamp
+                name = fit(names[i], room, sc, keep)
+                mask = text_mask(name + ("  " if stamped else ""), sc) if name else None
+                self.parts.append(_Part(vp[0] + margin, y, mask, clocks[i] if stamped else None, room, TEXT_COLOR))
+                y += LINE_HEIGHT * sc
+            caption = captions[i] if not (title and len(tiles) == 1) else None  # one tile: the title is its caption
+            if caption:
+                self._text(wrap(caption, room, sc), vp[0] + margin, y, room)
+
+    def _text(self, text: str, x: int, y: int, room: int) -> int:
+        """A fixed block of text at (x, y); the y just below it."""
+        mask = text_mask(text, self.scale)
+        self.parts.append(_Part(x, y, mask, None, room, TEXT_COLOR))
+        return y + mask.shape[0]
 
     def at(self, k: int) -> tuple[Label, ...]:
         """The labels of output frame ``k``."""

@@ -25,13 +25,14 @@ STYLES = ("bones", "points", "sticks", "points+sticks")
 CAMERAS = ("fit", "follow", "fixed")
 VIEWS = ("front", "side", "top")
 UPS = ("auto", "y", "z")
-LAYOUTS = ("side", "overlay")
+LAYOUTS = ("side", "overlay", "grid")
 READINGS = ("auto", "add", "replace")
 MSAA = (0, 2, 4, 8)
 MIN_SIZE, MAX_SIZE = 16, 8192
 MIN_FPS, MAX_FPS = 0.01, 1000.0  # beyond these ffmpeg cannot express the rate or nothing plays it
 PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow", "slower",
            "veryslow", "placebo")  # x264's
+MAX_TITLE = 2000
 _MAX_SECONDS = 1e9  # a time past this is a typo, not a capture (and would overflow frame counts)
 _MAX_FRAME = 2**31 - 1
 
@@ -200,7 +201,9 @@ class RenderOptions(_Options):
     msaa: int = 0  # 0: the analytic anti-aliasing; 2, 4, 8: multisampling on top
     crf: int = 23
     preset: str = "veryfast"
-    layout: str = "side"  # several clips: side by side or overlaid in one scene
+    layout: str = "side"  # several clips: side by side, overlaid in one scene, or in a grid
+    columns: int | None = None  # grid columns; None: a file of samples' own, else about square
+    title: str | None = None  # a caption across the top, word-wrapped
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 - frozen
@@ -227,6 +230,10 @@ class RenderOptions(_Options):
         for name in ("start", "end"):
             if getattr(self, name) is not None:
                 set_(name, Time.parse(getattr(self, name), name))
+        if self.columns is not None:
+            set_("columns", _integer("columns", self.columns, 1, 1024))
+        if self.title is not None and (not isinstance(self.title, str) or len(self.title) > MAX_TITLE):
+            raise OptionError("title", f"must be text of at most {MAX_TITLE} characters")
         parse_color(self.background, "background")
         parse_color(self.color, "color")
         set_("label", _flag("label", self.label))
@@ -234,13 +241,40 @@ class RenderOptions(_Options):
 
 @dataclass(frozen=True)
 class ReadOptions(_Options):
-    """How a file is read into a clip. ``positions``: how BVH position channels of joints with a
-    non-zero OFFSET are read (``auto``, ``add`` or ``replace``; see ``kinematics``)."""
+    """How a file is read into a clip.
+
+    ``positions``: how BVH position channels of joints with a non-zero OFFSET are read
+    (``auto``, ``add`` or ``replace``; see ``kinematics``). For joint arrays: ``skeleton``, a
+    preset name or a rig.json path (default: the preset with that many joints); ``key``, the
+    array of an .npz; ``mean``/``std``, files to de-normalise feature vectors with;
+    ``input_fps``, the arrays' frame rate (default the preset dataset's, else 30); ``sample``,
+    one sample of a file of several (MDM's results.npy).
+    """
 
     positions: str = "auto"
+    skeleton: str | None = None
+    key: str | None = None
+    mean: str | None = None
+    std: str | None = None
+    input_fps: float | None = None
+    sample: int | None = None
 
     def __post_init__(self) -> None:
         _choice("positions", self.positions, READINGS)
+        for name in ("skeleton", "key", "mean", "std"):
+            value = getattr(self, name)
+            if value is not None and (not isinstance(value, str) or not value.strip()):
+                raise OptionError(name, f"must be a non-empty string, got {value!r}")
+        if (self.mean is None) != (self.std is None):
+            given, missing = ("mean", "std") if self.std is None else ("std", "mean")
+            raise OptionError(missing, f"{given} is given without {missing}: de-normalising needs both")
+        if self.input_fps is not None:
+            fps = _real("input_fps", self.input_fps, positive=True)
+            if not MIN_FPS <= fps <= MAX_FPS:
+                raise OptionError("input_fps", f"must be between {MIN_FPS} and {MAX_FPS:g}, got {fps:g}")
+            object.__setattr__(self, "input_fps", fps)
+        if self.sample is not None:
+            object.__setattr__(self, "sample", _integer("sample", self.sample, 0, 2**31 - 1))
 
 
 def build(options: RenderOptions | None = None, read: ReadOptions | None = None,

@@ -18,9 +18,11 @@ import numpy as np
 
 from . import signals
 from .encode import GIF_MAX_FPS, Output, open_sink
-from .errors import OutputError
+from .errors import OptionError, OutputError
 from .gl import Renderer
+from .motion import Motion
 from .options import ReadOptions, RenderOptions, build
+from .readers import Samples, load
 from .scene import ClipLike, Scene, load_all
 
 Progress = Callable[[int, int], None]  # progress(frames done, frames in all)
@@ -32,7 +34,8 @@ class RenderStats:
 
     frames: int
     seconds: float
-    output: str | None = None
+    output: str | None = None  # the one output, if there was one
+    outputs: tuple[str, ...] = ()  # every output, in order
 
     @property
     def fps(self) -> float:
@@ -99,41 +102,86 @@ def render(
     a single ``still.png`` takes one frame: the only one, or with ``start`` and no ``end`` the
     frame at ``start``).
 
-    The output is checked before any work; it appears atomically when done, and on any error
-    (Ctrl-C included) an existing target is left as it was. ``progress(done, total)`` is called
-    after each frame. ``fields``: ``RenderOptions`` and ``ReadOptions`` fields as keywords.
+    A file of several samples (MDM's results.npy) is rendered one output per sample beside
+    ``output`` (``out.mp4`` -> ``out_00.mp4``, ``out_01.mp4``, ...; see ``Output.numbered``), or
+    with ``layout="grid"`` into one (a row per repetition, a column per sample).
+
+    Every output is checked before any work; each appears atomically when done, and on any
+    error (Ctrl-C included) an existing target is left as it was. ``progress(done, total)`` is
+    called after each frame. ``fields``: ``RenderOptions`` and ``ReadOptions`` fields as keywords.
     """
     started = time.perf_counter()
     options, read = build(options, read, fields)
     target = Output.parse(output)
+    target.check(options.width, options.height, options.fps)  # before anything is loaded
+    target.check_writable()
+    loaded = [c if isinstance(c, Motion) else load(c, read) for c in _items(clips)]
+    samples = [c for c in loaded if isinstance(c, Samples)]
+    if samples and options.layout != "grid":
+        if len(loaded) > 1:
+            raise OptionError("layout", f"{samples[0][0].source} holds {len(samples[0])} samples, rendered one per "
+                                        "output: render it alone, or all in one with --layout grid")
+        jobs = [_Job(target.numbered(c.part or str(i)), [c]) for i, c in enumerate(samples[0])]
+    else:
+        if samples and options.columns is None and len(loaded) == 1:
+            options = options.replace(columns=samples[0].columns)
+        jobs = [_Job(target, [c for group in loaded for c in (group if isinstance(group, list) else [group])])]
+    plans = [_plan(job, options) for job in jobs]  # every output and clip checked before any frame
+    total = sum(count for _, _, count in plans)
+    r, own = _renderer(renderer, options, device)
+    done = 0
+    try:
+        for job, (scene, order, count) in zip(jobs, plans):
+            step = None if progress is None else (lambda n, _t, before=done: progress(before + n, total))
+            _encode(scene, order, job.target, r, options, step)
+            done += count
+    finally:
+        if own:
+            r.release()
+    outputs = tuple(job.target.path for job in jobs)
+    return RenderStats(total, time.perf_counter() - started, outputs[0] if len(outputs) == 1 else None, outputs)
+
+
+@dataclass(frozen=True)
+class _Job:
+    target: Output
+    clips: list[Motion]
+
+
+def _items(clips: ClipLike | Sequence[ClipLike]) -> list:
+    return list(clips) if isinstance(clips, (list, tuple)) else [clips]
+
+
+def _plan(job: _Job, options: RenderOptions) -> tuple[Scene, list[int] | None, int]:
+    """The scene of one output, the frames it takes (None: all) and how many: every check that
+    needs no rendering, done now."""
+    target = job.target
     target.check(options.width, options.height, options.fps)
     target.check_writable()
-    sources = load_all(clips, read)
-    for clip in sources:
+    for clip in job.clips:
         if clip.source != "<string>" and target.overwrites(clip.source):
             raise OutputError(f"output {target.path!r} would overwrite the input {clip.source!r}")
-    scene = Scene(sources, options, max_fps=GIF_MAX_FPS if target.kind == "gif" else None)
-    order = None
+    scene = Scene(job.clips, options, max_fps=GIF_MAX_FPS if target.kind == "gif" else None)
     if target.kind == "png" and not target.sequence and scene.length > 1:
         if options.start is None or options.end is not None:
             stem = os.path.splitext(target.path)[0]
             raise OutputError(f"{target.path!r} is one image but the render has {scene.length} frames: use a "
                               f"pattern such as {stem}_%05d.png, or choose the frame with start alone")
-        order = [0]
-    total = scene.length if order is None else 1
-    r, own = _renderer(renderer, options, device)
+        return scene, [0], 1
+    return scene, None, scene.length
+
+
+def _encode(scene: Scene, order: list[int] | None, target: Output, r: Renderer, options: RenderOptions,
+            progress: Progress | None) -> None:
+    """Draw ``scene``'s frames ``order`` and stream them into ``target``'s sink."""
+    total = scene.length if order is None else len(order)
     # yuv420p made on the GPU is the cheapest to pipe; otherwise the RGBA readback as it is
     fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok else "rgba"
-    try:
-        with signals.deferred(), open_sink(target, options.width, options.height, scene.fps, crf=options.crf,
-                                           preset=options.preset, input_format=fmt) as sink:
-            for n, frame in enumerate(scene.frames(order), 1):
-                signals.check()  # Ctrl-C lands here, inside the sink's with: it cleans up
-                r.draw(frame)
-                sink.write(r.yuv420p() if fmt == "yuv420p" else r.rgba())
-                if progress is not None:
-                    progress(n, total)
-    finally:
-        if own:
-            r.release()
-    return RenderStats(total, time.perf_counter() - started, target.path)
+    with signals.deferred(), open_sink(target, options.width, options.height, scene.fps, crf=options.crf,
+                                       preset=options.preset, input_format=fmt) as sink:
+        for n, frame in enumerate(scene.frames(order), 1):
+            signals.check()  # Ctrl-C lands here, inside the sink's with: it cleans up
+            r.draw(frame)
+            sink.write(r.yuv420p() if fmt == "yuv420p" else r.rgba())
+            if progress is not None:
+                progress(n, total)

@@ -23,18 +23,19 @@ from typing import Any
 import numpy as np
 
 from . import camera, figure, timeline
-from .clip import Clip, load
 from .errors import OptionError, RenderError
 from .frame import Frame, Stage, Tile
 from .labels import Labels
+from .motion import Motion
 from .options import MAX_FPS, MIN_FPS, ReadOptions, RenderOptions, build, parse_color
+from .readers import load
 
 CHUNK = 512  # output frames of world positions held at once
 _MAX_BOXES = 4096  # per-frame boxes merged down to this many for framing
 _PALETTE = ("#5aa9e6", "#f08a4b", "#7bc96f", "#c792ea", "#f2c14e", "#ef6f8e")  # overlay clips 2+
 _DISTANCE = (1e-3, 1e3)  # a fixed camera's distance, in figure sizes: nearer is inside it, farther a dot
 
-ClipLike = Clip | str | os.PathLike
+ClipLike = Motion | str | os.PathLike
 
 # Z-up to Y-up and back: quarter turns about X, so clips with different up axes share one scene.
 _TURN = {("z", "y"): np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
@@ -77,10 +78,10 @@ class Scene:
     Bad options or clips fail here, before any frame is asked for.
     """
 
-    def __init__(self, clips: Clip | Sequence[Clip], options: RenderOptions | None = None, *,
+    def __init__(self, clips: Motion | Sequence[Motion], options: RenderOptions | None = None, *,
                  max_fps: float | None = None):
         o = self.options = options or RenderOptions()
-        self.clips = [clips] if isinstance(clips, Clip) else list(clips)
+        self.clips = [clips] if isinstance(clips, Motion) else list(clips)
         self._clock(max_fps)
         self.up = self.clips[0].up_axis() if o.up == "auto" else o.up
         self.upv = camera.UP[self.up]
@@ -103,7 +104,8 @@ class Scene:
         self.views = self._layout(boxes, roots, sizes, front)
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
                               [(v.viewport, v.clips) for v in self.views], o.width, o.height,
-                              overlay=self.overlay, stamped=o.label, length=self.length)
+                              overlay=self.overlay, stamped=o.label, length=self.length,
+                              captions=[c.caption for c in self.clips], title=o.title)
 
     def _clock(self, max_fps: float | None) -> None:
         """Every clip's timeline on one output rate: asked for, else the first clip's, within
@@ -167,13 +169,11 @@ class Scene:
         one scale for all unless the figures' units differ so much that one would be a speck."""
         o, n = self.options, len(self.clips)
         groups = [tuple(range(n))] if self.overlay or n == 1 else [(i,) for i in range(n)]
-        w, h = o.width, o.height
-        ports = [(k * w // len(groups), 0, (k + 1) * w // len(groups) - k * w // len(groups), h)
-                 for k in range(len(groups))]
-        rigs = [self._rig(g, vp[2] / h, front, None, boxes, roots) for vp, g in zip(ports, groups)]
+        ports = _grid(len(groups), o.width, o.height, self._columns(len(groups)))
+        rigs = [self._rig(g, vp[2] / vp[3], front, None, boxes, roots) for vp, g in zip(ports, groups)]
         if len(groups) > 1 and max(sizes) < 2 * min(sizes):
             far = max(float(np.linalg.norm(r.base.eye - r.base.target)) for r in rigs)
-            rigs = [self._rig(g, vp[2] / h, front, far, boxes, roots) for vp, g in zip(ports, groups)]
+            rigs = [self._rig(g, vp[2] / vp[3], front, far, boxes, roots) for vp, g in zip(ports, groups)]
         views = []
         grounds = [figure.ground_height(float((b[:, 0] @ self.upv).min()), f.max_radius)
                    for b, f in zip(boxes, self.figures)]
@@ -185,6 +185,12 @@ class Scene:
             reach = max(float(np.ptp(boxes[i].reshape(-1, 3) @ floor.T, axis=0).max()) for i in group)
             views.append(View(vp, group, rig, stage, max(2.2 * size, 0.6 * reach if rig.still else 0.0)))
         return views
+
+    def _columns(self, tiles: int) -> int:
+        """Tiles per row: all in one row, or for ``grid`` the asked columns, else about square."""
+        if self.options.layout != "grid":
+            return tiles
+        return min(tiles, self.options.columns or math.ceil(math.sqrt(tiles)))
 
     def _rig(self, group, aspect: float, front, distance: float | None, boxes, roots) -> camera.Rig:
         o = self.options
@@ -240,6 +246,16 @@ class Scene:
         return order
 
 
+def _grid(tiles: int, width: int, height: int, columns: int) -> list[tuple[int, int, int, int]]:
+    """Viewports (x, y from the top, width, height) of ``tiles`` in rows of ``columns``, filling
+    the frame with no pixel between or left over."""
+    rows = -(-tiles // columns)
+    xs = [c * width // columns for c in range(columns + 1)]
+    ys = [r * height // rows for r in range(rows + 1)]
+    return [(xs[k % columns], ys[k // columns], xs[k % columns + 1] - xs[k % columns],
+             ys[k // columns + 1] - ys[k // columns]) for k in range(tiles)]
+
+
 def _check_distance(distance: float | None, size: float) -> None:
     """``OptionError`` for a fixed camera distance inside the figure or so far it is a dot."""
     if distance is not None and not _DISTANCE[0] * size <= distance <= _DISTANCE[1] * size:
@@ -248,14 +264,18 @@ def _check_distance(distance: float | None, size: float) -> None:
                                       f"(use {lo:.3g} to {hi:.3g})")
 
 
-def _where(clip: Clip) -> str:
+def _where(clip: Motion) -> str:
     return clip.source if clip.source != "<string>" else clip.name
 
 
-def load_all(clips: ClipLike | Sequence[ClipLike], read: ReadOptions) -> list[Clip]:
-    """Clips as given, paths loaded with ``read``."""
+def load_all(clips: ClipLike | Sequence[ClipLike], read: ReadOptions) -> list[Motion]:
+    """Clips as given, paths loaded with ``read`` (a file of several samples gives them all)."""
     items = list(clips) if isinstance(clips, (list, tuple)) else [clips]
-    return [c if isinstance(c, Clip) else load(c, read) for c in items]
+    out: list[Motion] = []
+    for c in items:
+        found = c if isinstance(c, Motion) else load(c, read)
+        out.extend(found if isinstance(found, list) else [found])
+    return out
 
 
 def prepare(clips: ClipLike | Sequence[ClipLike], options: RenderOptions | None = None, *,

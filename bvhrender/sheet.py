@@ -22,12 +22,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import files, timeline
-from .clip import Clip, load
 from .encode import Output
 from .errors import OptionError, OutputError
 from .font import LINE_HEIGHT, draw_text, text_mask
 from .gl import Renderer
+from .motion import Motion
 from .options import STYLES, ReadOptions, RenderOptions, Time
+from .readers import load_one
 from .scene import Scene
 
 GAP = 8  # white pixels around and between panels
@@ -153,21 +154,21 @@ def _styles(styles: Sequence[str] | None, default: str) -> list[str]:
     return chosen
 
 
-def _target(output: str | os.PathLike, source: str | os.PathLike | Clip) -> Output:
+def _target(output: str | os.PathLike, source: str | os.PathLike | Motion) -> Output:
     """The sheet's file, checked before any work: one PNG, writable, not the input."""
     path = os.fspath(output)
     target = Output.parse(path) if os.path.splitext(path)[1].lower() == ".png" else None
     if target is None or target.sequence:
         raise OutputError(f"a sheet is one PNG image, not {path!r}")
     target.check_writable()
-    input_path = source.source if isinstance(source, Clip) else os.fspath(source)
+    input_path = source.source if isinstance(source, Motion) else os.fspath(source)
     if input_path != "<string>" and target.overwrites(input_path):
         raise OutputError(f"output {path!r} would overwrite the input {input_path!r}")
     return target
 
 
 def write_sheet(
-    source: str | os.PathLike | Clip,
+    source: str | os.PathLike | Motion,
     output: str | os.PathLike,
     options: RenderOptions,
     read: ReadOptions | None = None,
@@ -187,7 +188,7 @@ def write_sheet(
     chosen = _styles(styles, options.style)
     if columns is not None:
         _whole("columns", columns, 1)
-    clip = source if isinstance(source, Clip) else load(source, read)
+    clip = source if isinstance(source, Motion) else load_one(source, read)
     first = Scene(clip, options.replace(style=chosen[0]))
     picks = keyframes(first.length, first.fps, count=count, frames=frames, every=every, styles=len(chosen))
     per_row = min(columns or len(picks), len(picks))

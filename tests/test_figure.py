@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from bvhrender import figure
-from bvhrender.clip import load
+from bvhrender import figure, load
 from bvhrender.figure import CENTRE, LEFT, RIGHT
 
 from conftest import FIXTURES, shared_params

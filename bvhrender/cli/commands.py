@@ -35,8 +35,10 @@ def _progress(quiet: bool, unit: str = "frames", label: str = ""):
 @shared(PICTURE, VIDEO, READ)
 def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, read: ReadOptions, quiet: bool,
                    device: int | None) -> None:
-    """Render CLIPS (one or more .bvh files) to OUTPUT; the default command, so
-    ``bvhrender clip.bvh -o clip.mp4`` needs no ``render``."""
+    """Render CLIPS (.bvh files, or .npy/.npz joint arrays) to OUTPUT; the default command, so
+    ``bvhrender clip.bvh -o clip.mp4`` needs no ``render``. A file of several samples (MDM's
+    results.npy) writes one output per sample, OUTPUT_00.mp4, OUTPUT_01.mp4, ... (or one grid
+    with --layout grid)."""
     from ..pipeline import render
 
     started = time.perf_counter()
@@ -47,7 +49,10 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
         bar.close()
     if not quiet:
         frames = f"{stats.frames} frame{'s' if stats.frames != 1 else ''}"
-        click.echo(f"wrote {output}: {frames} in {time.perf_counter() - started:.2f} s", err=True)
+        names = stats.outputs
+        wrote = names[0] if len(names) == 1 else (f"{len(names)} outputs, {', '.join(names)}" if len(names) <= 4
+                                                  else f"{len(names)} outputs, {names[0]} to {names[-1]}")
+        click.echo(f"wrote {wrote}: {frames} in {time.perf_counter() - started:.2f} s", err=True)
 
 
 @cli.command("info")
@@ -55,12 +60,17 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
 @shared(READ, device=False, quiet=False)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object for machines.")
 def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
-    """Describe CLIP: joints, channels, frames, frame rate, bounds, up axis and units."""
-    from ..clip import load
+    """Describe CLIP (.bvh, .npy or .npz): joints, channels or skeleton, frames, frame rate,
+    bounds, up axis and units; every sample of a file of several."""
     from ..info import describe, format_text
+    from ..readers import load
 
-    summary = describe(load(clip, read))
-    click.echo(json.dumps(summary, indent=2) if as_json else format_text(summary))
+    found = load(clip, read)
+    summaries = [describe(c) for c in found] if isinstance(found, list) else describe(found)
+    if as_json:
+        click.echo(json.dumps(summaries, indent=2))
+    else:
+        click.echo("\n\n".join(map(format_text, summaries if isinstance(summaries, list) else [summaries])))
 
 
 @cli.command("batch")

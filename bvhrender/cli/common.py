@@ -44,6 +44,7 @@ PICTURE: list[Spec] = [
                                   help="Background colour (#rrggbb or a name).")),
     (("--color",), dict(type=params.COLOR, default=_DEFAULTS.color, show_default=True,
                         help="Skeleton colour (#rrggbb or a name).")),
+    (("--title",), dict(default=None, help="A caption across the top of the frames, word-wrapped.")),
     (("--label/--no-label",), dict(default=_DEFAULTS.label, show_default=True,
                                    help="Draw the clip name and frame/time on the frames.")),
     (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,
@@ -55,12 +56,27 @@ VIDEO: list[Spec] = [
     (("--preset",), dict(type=click.Choice(PRESETS), default=_DEFAULTS.preset, show_default=True,
                          help="x264 speed against file size.")),
     (("--layout",), dict(type=click.Choice(LAYOUTS), default=_DEFAULTS.layout, show_default=True,
-                         help="Several clips: side by side, or overlaid in one scene.")),
+                         help="Several clips: side by side, overlaid in one scene, or in a grid (a file of "
+                              "samples: a row per repetition, a column per sample).")),
+    (("--columns",), dict(type=click.IntRange(1, 1024), default=None,
+                          help="Grid columns [default: a file of samples' own, else about square].")),
 ]
 READ: list[Spec] = [
     (("--positions",), dict(type=click.Choice(READINGS), default="auto", show_default=True,
                             help="How position channels of joints with a non-zero OFFSET are read: added to the "
                                  "OFFSET, replacing it, or decided per joint from the data.")),
+    (("--skeleton",), dict(default=None, metavar="NAME|rig.json",
+                           help="Joint arrays: t2m (humanml3d, 22 joints), kit (21), smpl (24), h36m (17), or a "
+                                "rig.json with names and parents [default: the preset with that many joints].")),
+    (("--key",), dict(default=None, metavar="NAME", help="Joint arrays: the array of an .npz to read "
+                                                         "[default: its one array shaped like motion].")),
+    (("--mean",), dict(type=click.Path(dir_okay=False), default=None,
+                       help="Feature vectors: the dataset's Mean.npy, to de-normalise a model's output.")),
+    (("--std",), dict(type=click.Path(dir_okay=False), default=None, help="Feature vectors: the dataset's Std.npy.")),
+    (("--input-fps",), dict(type=float, default=None,
+                            help="Joint arrays: their frame rate [default: the preset dataset's, else 30].")),
+    (("--sample",), dict(type=click.IntRange(min=0), default=None,
+                         help="A file of several samples (MDM's results.npy): render only sample N.")),
 ]
 QUIET: Spec = (("-q", "--quiet"), dict(is_flag=True, help="No progress bar and no summary line."))
 

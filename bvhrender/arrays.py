@@ -1,0 +1,95 @@
+"""NumPy files read safely: ``.npy`` and ``.npz`` arrays, and the pickled dicts that research code
+saves with ``np.save`` (MDM's ``results.npy``).
+
+A pickle is a program, so an object array is never handed to ``pickle.load``: ``SafeUnpickler``
+builds only NumPy arrays and dtypes, lists, tuples, dicts, strings and numbers, and refuses any
+other global before anything in the file has run.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import pickle
+import zipfile
+from typing import Any, BinaryIO
+
+import numpy as np
+
+from .errors import InputError
+
+# The globals a pickle of plain NumPy data needs, and nothing that acts on the world.
+_ALLOWED = {
+    ("numpy.core.multiarray", "_reconstruct"), ("numpy._core.multiarray", "_reconstruct"),
+    ("numpy.core.multiarray", "scalar"), ("numpy._core.multiarray", "scalar"),
+    ("numpy.core.numeric", "_frombuffer"), ("numpy._core.numeric", "_frombuffer"),
+    ("numpy", "ndarray"), ("numpy", "dtype"),
+    ("_codecs", "encode"),  # how protocol-2 pickles spell bytes
+}
+MAX_HEADER = 1 << 16  # an .npy header longer than this is not one numpy wrote
+
+
+class RefusedPickle(InputError):
+    """A pickle asked for something other than plain data."""
+
+
+class SafeUnpickler(pickle.Unpickler):
+    """An unpickler that resolves only the globals in ``_ALLOWED``."""
+
+    def __init__(self, file: BinaryIO, where: str):
+        super().__init__(file)
+        self.where = where
+
+    def find_class(self, module: str, name: str) -> Any:
+        if (module, name) in _ALLOWED:
+            return super().find_class(module, name)
+        raise RefusedPickle(f"refused to unpickle {module}.{name}: a pickle is code, and only NumPy arrays, "
+                            "lists, dicts, strings and numbers are read from one", self.where)
+
+
+def _read_npy(f: BinaryIO, where: str) -> Any:
+    """One ``.npy`` stream: its array, or for an object array the data its pickle holds."""
+    try:
+        version = np.lib.format.read_magic(f)
+        start = f.tell()
+        headers = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}
+        dtype = headers[version](f, max_header_size=MAX_HEADER)[2] if version in headers else None
+        if dtype is not None and dtype.hasobject:
+            data = SafeUnpickler(f, where).load()
+            return data.item() if isinstance(data, np.ndarray) and data.shape == () else data
+        f.seek(start - 8)  # the magic again, for numpy's own reader
+        return np.lib.format.read_array(f, allow_pickle=False)
+    except InputError:
+        raise
+    except (ValueError, EOFError, OSError, pickle.UnpicklingError, TypeError, AttributeError, IndexError) as e:
+        raise InputError(f"not a readable .npy array ({' '.join(str(e).split())})", where) from None
+
+
+def read(path: str | os.PathLike) -> Any:
+    """The content of an ``.npy`` file (an array, or a pickled object's plain data) or of an
+    ``.npz`` archive (a dict of name to array or data)."""
+    where = os.fspath(path)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(6)
+            f.seek(0)
+            if head.startswith(b"PK"):
+                return _read_npz(f, where)
+            if head != b"\x93NUMPY":
+                raise InputError("not a NumPy .npy or .npz file", where)
+            return _read_npy(f, where)
+    except OSError as e:
+        raise InputError(f"cannot read: {e.strerror}", where) from None
+
+
+def _read_npz(f: BinaryIO, where: str) -> dict[str, Any]:
+    try:
+        with zipfile.ZipFile(f) as archive:
+            out = {}
+            for member in archive.namelist():
+                if member.endswith(".npy"):
+                    with archive.open(member) as m:
+                        out[member[:-4]] = _read_npy(io.BytesIO(m.read()), f"{where}[{member[:-4]}]")
+            return out
+    except zipfile.BadZipFile as e:
+        raise InputError(f"not a readable .npz archive ({e})", where) from None

@@ -1,0 +1,112 @@
+"""``JointClip``: motion given as joint positions (F, J, 3), as motion-generation models and pose
+estimators write it, with a skeleton from a preset or a rig file (``skeletons.py``).
+
+Its per-frame values are the positions themselves, flattened to (F, J*3): world positions need
+no kinematics, and resampling blends positions linearly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import skeletons
+from .errors import InputError, OptionError
+from .motion import Motion
+from .options import ReadOptions
+from .skeleton import Skeleton
+
+
+class JointClip(Motion):
+    """Joint positions ``frames`` (F, J*3) in file units, on ``skeleton`` (whose offsets are a
+    rest pose made from the positions), ``frame_time`` seconds apart. ``rig_reason`` and
+    ``fps_reason`` say which skeleton and frame rate were taken and why (``info`` prints them)."""
+
+    def __init__(self, skeleton: Skeleton, frames: np.ndarray, frame_time: float, *, source: str = "<string>",
+                 caption: str | None = None, part: str | None = None, rig_reason: str = "", fps_reason: str = ""):
+        frames = np.ascontiguousarray(frames, dtype=np.float64)
+        if frames.ndim != 2 or frames.shape[1] != 3 * len(skeleton):
+            raise OptionError("frames", f"must be (F, {3 * len(skeleton)}), got {frames.shape}")
+        frames.flags.writeable = False
+        self.skeleton = skeleton
+        self.frames = frames
+        self.frame_time = float(frame_time)
+        self.source = str(source)
+        self.caption = caption
+        self.part = part
+        self.rig_reason = rig_reason
+        self.fps_reason = fps_reason
+
+    def positions_from(self, values: np.ndarray) -> np.ndarray:
+        return np.asarray(values, np.float64).reshape(len(values), -1, 3)
+
+    def blend(self, before: np.ndarray, weight: np.ndarray) -> np.ndarray:
+        """Positions (K, J*3) a fraction ``weight`` of the way from frames ``before`` to the next: linearly."""
+        after = np.minimum(before + 1, self.num_frames - 1)
+        a, b = self.frames[before], self.frames[after]
+        return a + weight[:, None] * (b - a)
+
+    def rest_positions(self) -> np.ndarray:
+        """The first frame's pose with every bone at its median length, the root where it stood."""
+        out = np.zeros((len(self.names), 3))
+        root = self.frames[0].reshape(-1, 3)
+        for j, p in enumerate(self.parents):  # a parent precedes its children
+            out[j] = root[j] if p < 0 else out[p] + self.offsets[j]
+        return out
+
+    def _derive(self, frames: np.ndarray, frame_time: float) -> JointClip:
+        return JointClip(self.skeleton, frames, frame_time, source=self.source, caption=self.caption,
+                         part=self.part, rig_reason=self.rig_reason, fps_reason=self.fps_reason)
+
+
+def check_positions(positions: np.ndarray, where: str) -> None:
+    """``InputError`` for positions (F, J, 3) with no frames or with NaN or infinite values."""
+    if positions.shape[0] == 0:
+        raise InputError(f"shape {positions.shape}: no frames", where)
+    bad = ~np.isfinite(positions).all(axis=(1, 2))
+    if bad.any():
+        frames = np.flatnonzero(bad)
+        listed = ", ".join(map(str, frames[:5])) + (", ..." if len(frames) > 5 else "")
+        raise InputError(f"shape {positions.shape}: NaN or infinite values in {len(frames)} frame"
+                         f"{'s' if len(frames) != 1 else ''} ({listed})", where)
+
+
+def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, fps: float | None = None,
+         names: Sequence[str] | None = None, source: str = "<string>", caption: str | None = None,
+         part: str | None = None) -> JointClip:
+    """A ``JointClip`` of positions (F, J, 3): ``skeleton`` a preset name, a rig file, a ``Rig``
+    or None (the one preset with J joints); ``fps`` the capture's rate (default the preset's
+    dataset rate, else 30); ``names`` replace the rig's joint names."""
+    positions = np.asarray(positions, np.float64)
+    if positions.ndim != 3 or positions.shape[2] != 3:
+        raise InputError(f"shape {positions.shape}: expected joint positions (frames, joints, 3)", source)
+    check_positions(positions, source)
+    if isinstance(skeleton, skeletons.Rig):
+        rig, reason = skeleton, "given"
+        if len(rig) != positions.shape[1]:
+            raise InputError(f"has {positions.shape[1]} joints but the skeleton {rig.name!r} has {len(rig)}", source)
+    else:
+        rig, reason = skeletons.choose(positions.shape[1], skeleton, source)
+    joint_names = tuple(rig.names if names is None else names)
+    if len(joint_names) != len(rig) or not all(isinstance(n, str) for n in joint_names):
+        raise OptionError("names", f"must be {len(rig)} strings, one per joint")
+    if fps is None:
+        rate, fps_reason = rig.fps or skeletons.DEFAULT_FPS, (f"{rig.name}'s dataset rate" if rig.fps else
+                                                              "the default for arrays")
+    else:
+        rate, fps_reason = ReadOptions(input_fps=fps).input_fps, "given"
+    parents = np.asarray(rig.parents, np.int64)
+    n = len(rig)
+    sk = Skeleton(joint_names, parents, skeletons.bone_offsets(parents, positions), np.zeros(n, bool),
+                  tuple(() for _ in range(n)), np.zeros(n, np.int64))
+    return JointClip(sk, positions.reshape(len(positions), -1), 1.0 / rate, source=source, caption=caption,
+                     part=part, rig_reason=f"{rig.name}: {reason}", fps_reason=fps_reason)
+
+
+def from_joints(positions: np.ndarray, skeleton: str | None = None, fps: float | None = None,
+                names: Sequence[str] | None = None) -> JointClip:
+    """Wrap an in-memory array of joint positions (F, J, 3) as a clip: ``skeleton`` a preset
+    (``t2m``/``humanml3d``, ``kit``, ``smpl``, ``h36m``) or a rig.json path (default: the preset
+    with J joints), ``fps`` the motion's rate (default the dataset's), ``names`` own joint names."""
+    return make(positions, skeleton=skeleton, fps=fps, names=names)

@@ -1,0 +1,191 @@
+"""``load``: any supported file to clips, by its extension and, failing that, its first bytes.
+
+- ``.bvh``: a ``Clip`` (``clip.py``).
+- ``.npy`` / ``.npz`` joint positions (F, J, 3) or (F, J*3), MDM's per-sample (J, 3, F), or
+  HumanML3D/KIT feature vectors (F, 263 | 251): a ``JointClip``.
+- MDM's ``results.npy`` (a pickled dict with ``motion`` (N, J, 3, F), ``text``, ``lengths``), or a
+  stack of samples (N, J, 3, F): a list of clips, one per sample, each trimmed to its length and
+  captioned with its prompt.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from . import arrays, features, joints
+from .clip import read_bvh
+from .errors import InputError, OptionError
+from .joints import JointClip
+from .motion import Motion
+from .options import ReadOptions
+
+ARRAY_SUFFIXES = (".npy", ".npz")
+SUFFIXES = (".bvh",) + ARRAY_SUFFIXES
+_EXPECTED = ("joint positions (frames, joints, 3) or (frames, joints*3), MDM's (joints, 3, frames), or "
+             "HumanML3D/KIT feature vectors (frames, 263 | 251)")
+
+
+class Samples(list):
+    """The clips of a file of generated samples, in its order; ``columns`` samples per
+    repetition (MDM stores repetition r of sample i at ``r * columns + i``)."""
+
+    def __init__(self, clips: list[JointClip], columns: int):
+        super().__init__(clips)
+        self.columns = columns
+
+
+def load(path: str | os.PathLike, read: ReadOptions | None = None, **fields: Any) -> Motion | Samples:
+    """Read a file into a clip: a BVH ``Clip``, a ``JointClip`` of an array, or for a file of
+    several samples (MDM's ``results.npy``) ``Samples``, a list of them (one, with ``sample``).
+    Errors are one line naming the file (and the line, for BVH). ``read`` (or its fields as
+    keywords): see ``ReadOptions``."""
+    if not isinstance(path, (str, os.PathLike)):
+        hint = "; to parse BVH text use loads()" if isinstance(path, (bytes, bytearray)) else ""
+        raise OptionError("path", f"load() takes a file path (str or os.PathLike), got {type(path).__name__}{hint}")
+    read = (read or ReadOptions()).replace(**fields)
+    if not is_array_file(path):
+        return read_bvh(path, read)
+    found = motions(arrays.read(path), read, os.fspath(path))
+    if read.sample is None:
+        return found
+    if not isinstance(found, Samples):
+        raise OptionError("sample", f"{os.fspath(path)} holds one motion, not several samples: drop --sample")
+    return found[0]
+
+
+def load_one(path: str | os.PathLike, read: ReadOptions) -> Motion:
+    """``load`` for commands that take one motion: a file of several samples needs ``sample``."""
+    found = load(path, read)
+    if isinstance(found, Samples):
+        raise InputError(f"holds {len(found)} samples: choose one with --sample N (0 to {len(found) - 1})",
+                         os.fspath(path))
+    return found
+
+
+def is_array_file(path: str | os.PathLike) -> bool:
+    """Whether ``path`` is a NumPy file: by its extension, else (``.bvh`` or none) by its magic."""
+    suffix = os.path.splitext(os.fspath(path))[1].lower()
+    if suffix in ARRAY_SUFFIXES or suffix == ".bvh":
+        return suffix != ".bvh"
+    try:
+        with open(path, "rb") as f:
+            head = f.read(6)
+    except OSError:
+        return False  # the BVH reader says why it cannot be read
+    return head == b"\x93NUMPY" or head.startswith(b"PK\x03\x04")
+
+
+def motions(data: Any, read: ReadOptions, where: str) -> JointClip | Samples:
+    """Clips from what a NumPy file held (see the module)."""
+    if isinstance(data, Mapping):
+        if "motion" in data and read.key is None:
+            return _samples(data, read, where)
+        data = _pick(data, read.key, where)
+    elif read.key is not None:
+        raise OptionError("key", f"{where} is a single array, not an .npz archive or dict: drop --key")
+    array = _numeric(data, where)
+    if array.ndim == 4:
+        return _samples({"motion": array}, read, where)
+    return _clip(array, read, where)
+
+
+def _numeric(data: Any, where: str) -> np.ndarray:
+    if not isinstance(data, np.ndarray) or data.dtype.kind not in "fiu":
+        kind = f"dtype {data.dtype}" if isinstance(data, np.ndarray) else type(data).__name__
+        raise InputError(f"holds {kind}, not numbers; expected {_EXPECTED}", where)
+    return data
+
+
+def _pick(data: Mapping, key: str | None, where: str) -> Any:
+    """The array ``key`` of an archive, else its one array shaped like motion."""
+    shapes = ", ".join(f"{k} {getattr(v, 'shape', type(v).__name__)}" for k, v in data.items()) or "nothing"
+    if key is not None:
+        if key not in data:
+            raise InputError(f"has no array {key!r} (it holds {shapes})", where)
+        return data[key]
+    fits = [k for k, v in data.items() if isinstance(v, np.ndarray) and v.dtype.kind in "fiu" and _layout(v.shape)]
+    if len(fits) != 1:
+        problem = "no array shaped like motion" if not fits else "several arrays that could be motion"
+        raise InputError(f"holds {problem} ({shapes}): choose one with --key NAME", where)
+    return data[fits[0]]
+
+
+def _layout(shape: tuple[int, ...]) -> str | None:
+    """How an array of ``shape`` holds motion: "positions", "flat", "mdm", "features", "samples"."""
+    if len(shape) == 3 and shape[2] == 3:
+        return "positions"
+    if len(shape) == 3 and shape[1] == 3:
+        return "mdm"
+    if len(shape) == 2 and features.joints_of(shape[1]):
+        return "features"
+    if len(shape) == 2 and shape[1] % 3 == 0 and shape[1] > 0:
+        return "flat"
+    if len(shape) == 4 and shape[2] == 3:
+        return "samples"
+    return None
+
+
+def _clip(array: np.ndarray, read: ReadOptions, where: str, *, caption: str | None = None,
+          part: str | None = None) -> JointClip:
+    layout = _layout(array.shape)
+    if layout in (None, "samples"):
+        raise InputError(f"shape {array.shape}: expected {_EXPECTED}", where)
+    if layout != "features" and read.mean is not None:
+        raise OptionError("mean", f"{where} holds joint positions {array.shape}; --mean/--std de-normalise "
+                                  "feature vectors only")
+    if layout == "features":
+        positions = features.decode(_denormalised(array, read, where))
+    elif layout == "mdm":
+        positions = np.transpose(array, (2, 0, 1))
+    elif layout == "flat":
+        positions = array.reshape(len(array), -1, 3)
+    else:
+        positions = array
+    return joints.make(positions, skeleton=read.skeleton, fps=read.input_fps, source=where, caption=caption,
+                       part=part)
+
+
+def _denormalised(array: np.ndarray, read: ReadOptions, where: str) -> np.ndarray:
+    """``array * std + mean`` for feature vectors, with ``mean``/``std`` read from their files."""
+    if read.mean is None:
+        return array
+    width = array.shape[-1]
+    stats = []
+    for path in (read.mean, read.std):
+        value = arrays.read(path)
+        if not isinstance(value, np.ndarray) or value.dtype.kind not in "fiu" or value.shape != (width,):
+            shape = getattr(value, "shape", type(value).__name__)
+            raise InputError(f"shape {shape}: expected ({width},) to match the features of {where}", path)
+        stats.append(value.astype(np.float64))
+    return array * stats[1] + stats[0]
+
+
+def _samples(data: Mapping, read: ReadOptions, where: str) -> Samples:
+    """Every sample of an MDM-style dict: ``motion`` (N, J, 3, F), ``lengths`` and ``text`` optional."""
+    motion = _numeric(data.get("motion"), where)
+    if motion.ndim != 4 or motion.shape[2] != 3 or motion.shape[0] == 0:
+        raise InputError(f"'motion' has shape {motion.shape}: expected samples (N, joints, 3, frames)", where)
+    n, frames = motion.shape[0], motion.shape[3]
+    lengths = np.asarray(data.get("lengths", [frames] * n)).reshape(-1)
+    texts = list(data.get("text", [None] * n))
+    if len(lengths) != n or len(texts) != n:
+        raise InputError(f"has {n} samples but {len(lengths)} lengths and {len(texts)} texts", where)
+    if lengths.dtype.kind not in "iu" or (lengths < 1).any() or (lengths > frames).any():
+        raise InputError(f"lengths must be whole numbers from 1 to {frames} (the frames stored), got "
+                         f"{lengths.tolist()[:8]}", where)
+    picks = range(n)
+    if read.sample is not None:
+        if read.sample >= n:
+            raise InputError(f"has {n} samples, so --sample must be from 0 to {n - 1}, not {read.sample}", where)
+        picks = [read.sample]
+    digits = max(2, len(str(n - 1)))
+    clips = [_clip(np.transpose(motion[i, :, :, : int(lengths[i])], (2, 0, 1)), read, where,
+                   caption=texts[i] if isinstance(texts[i], str) else None, part=f"{i:0{digits}d}")
+             for i in picks]
+    columns = data.get("num_samples")
+    valid = isinstance(columns, (int, np.integer)) and 0 < columns <= n and n % columns == 0
+    return Samples(clips, int(columns) if valid else n)
