@@ -13,6 +13,7 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 import pytest
+from motion_synth import mdm_results
 
 from bvhrender import gallery, poster
 from bvhrender.batch.report import FOLDER
@@ -79,6 +80,20 @@ def test_batch_gallery_keeps_details_posters_and_a_page(rendered):
     assert len(clips) == 5
     chain = next(c for c in clips if c["name"] == "chain ?&é.bvh")
     assert (chain["src"], chain["path"]) == ("odd%20%231/chain%20%3F%26%C3%A9.mp4", "odd #1/chain ?&é.mp4")
+
+
+def test_a_generated_samples_caption_reaches_its_card(tmp_path):
+    src = tmp_path / "samples"
+    src.mkdir()
+    np.save(src / "results.npy", np.array(mdm_results(samples=2, repetitions=1, frames=12), dtype=object),
+            allow_pickle=True)
+    out = tmp_path / "out"
+    result = run_bvhrender("batch", src, "-o", out, "--glob", "*.npy", "--sample", 1, "--size", SIZE, "-q",
+                           "--gallery")
+    assert result.returncode == 0, result.stderr
+    (card,) = page_data(out / "index.html")
+    assert card["caption"] == "a person walks forward, take 1" and card["joints"] == 22
+    assert card["poster"] == "results.poster.png"
 
 
 def test_inlined_data_cannot_close_its_script_block():

@@ -17,7 +17,7 @@ RENDERED, SKIPPED, FAILED = "rendered", "skipped", "failed"
 
 # What ``info`` says about a capture, kept per file for the gallery: Record field -> ``describe`` key.
 DETAILS = {"clip_frames": "frames", "fps": "fps", "duration": "duration", "joints": "joints",
-           "up_axis": "up_axis", "units": "units_guess"}
+           "up_axis": "up_axis", "units": "units_guess", "caption": "caption"}
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ class Record:
         return replace(self, **_missing(asdict(self), earlier, CARRIED))
 
 
-CARRIED = ("frames", *DETAILS, "camera", "caption")  # what a skipped file takes from its earlier record
+CARRIED = ("frames", *DETAILS, "camera")  # what a skipped file takes from its earlier record
 
 
 def _missing(own: Mapping[str, Any], earlier: Mapping[str, Any], fields: Iterable[str]) -> dict[str, Any]:

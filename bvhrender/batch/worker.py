@@ -17,13 +17,13 @@ import time
 from multiprocessing.connection import Connection
 
 from .. import poster, signals
-from ..clip import load
 from ..encode import GIF_MAX_FPS
 from ..errors import BVHRenderError
 from ..gl import Renderer
 from ..info import describe
 from ..options import ReadOptions, RenderOptions
 from ..pipeline import render
+from ..readers import Samples, load
 from .plan import Job
 from .report import RENDERED, Record, details, failure
 
@@ -69,14 +69,17 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
     started = time.perf_counter()
     try:
         clip = load(job.input, read)
-        stats = render(clip, job.output, options, read=read, renderer=renderer, progress=_FrameReporter(conn))
-        if job.poster is not None:
-            poster.write(job.poster, clip, options, renderer, GIF_MAX_FPS if job.output.endswith(".gif") else None)
-        about = details(describe(clip))
+        several = isinstance(clip, Samples)  # rendered as ``render`` renders them, an output each: none to describe
+        stats = render(job.input if several else clip, job.output, options, read=read, renderer=renderer,
+                       progress=_FrameReporter(conn))
+        about = {} if several else details(describe(clip))
+        made = None if several else job.poster
+        if made is not None:
+            poster.write(made, clip, options, renderer, GIF_MAX_FPS if job.output.endswith(".gif") else None)
     except Exception as e:  # one bad file never stops the rest
         return failure(job.input, job.output, e, time.perf_counter() - started)
     return Record(job.input, job.output, RENDERED, None, stats.frames, round(time.perf_counter() - started, 3),
-                  **about, camera=options.camera, poster=job.poster)
+                  **about, camera=options.camera, poster=made)
 
 
 def serve(conn: Connection, options: RenderOptions, read: ReadOptions, device: int | None) -> None:
