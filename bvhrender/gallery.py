@@ -16,6 +16,7 @@ import base64
 import hashlib
 import html
 import json
+import math
 import os
 import re
 from collections.abc import Iterable, Mapping
@@ -26,20 +27,23 @@ from urllib.parse import quote
 
 from . import files
 from .batch.plan import PNG_PATTERN
-from .batch.report import FOLDER, PAGE, read_kept
+from .batch.report import FOLDER, PAGE, kept_reports, read_kept
 from .errors import BVHRenderError, OptionError
 
 _KEPT = ("status", "error", "frames", "seconds", "clip_frames", "fps", "duration", "joints", "up_axis", "units",
          "camera")
 _UNSAFE_IN_SCRIPT = {"<": "\\u003c", ">": "\\u003e", "&": "\\u0026", "\u2028": "\\u2028", "\u2029": "\\u2029"}
 _SLOT = re.compile(r"\{\{(\w+)\}\}")
+GENERATOR = '<meta name="generator" content="bvhrender gallery">'  # in every page: how a rebuild knows its own
 
 
 def _text(value: Any) -> Any:
-    """Text for the page: a name undecodable as UTF-8 (kept by ``surrogateescape``) shown with
-    replacement characters rather than failing the whole page."""
+    """A value for the page: a name undecodable as UTF-8 (kept by ``surrogateescape``) shown
+    with replacement characters, a number that is not finite as unknown (JSON has neither)."""
     if isinstance(value, str):
         return value.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
     return value
 
 
@@ -109,7 +113,8 @@ def page(clips: list[dict[str, Any]], title: str) -> str:
 
 def check_output(folder: str | os.PathLike, output: str | os.PathLike | None) -> Path:
     """The page's path (``FOLDER/index.html`` by default); ``OptionError`` for one that is not an
-    ``.html`` file in an existing folder, before any work."""
+    ``.html`` file in an existing folder, or that would replace a file that is not a gallery
+    page (someone's own ``index.html``), before any work."""
     path = Path(folder, PAGE) if output is None else Path(output)
     if path.suffix.lower() not in (".html", ".htm"):
         raise OptionError("output", f"{os.fspath(path)!r}: the gallery is an .html file")
@@ -117,7 +122,18 @@ def check_output(folder: str | os.PathLike, output: str | os.PathLike | None) ->
         raise OptionError("output", f"{os.fspath(path)!r} is a folder")
     if not path.parent.is_dir():
         raise OptionError("output", f"the folder of {os.fspath(path)!r} does not exist")
+    if path.exists() and not _is_page(path):
+        raise OptionError("output", f"{os.fspath(path)!r} exists and is not a bvhrender gallery page; "
+                                    "choose another with -o")
     return path
+
+
+def _is_page(path: Path) -> bool:
+    try:
+        with open(path, "rb") as f:
+            return GENERATOR.encode() in f.read(4096)
+    except OSError:
+        return False
 
 
 def write_page(folder: str | os.PathLike, output: str | os.PathLike | None = None) -> int:
@@ -125,11 +141,10 @@ def write_page(folder: str | os.PathLike, output: str | os.PathLike | None = Non
     ``FOLDER/index.html``), atomically; the number of cards. ``BVHRenderError`` when there is
     no report to build it from."""
     path = check_output(folder, output)
-    entries = read_kept(folder)
-    if not entries:
+    if not kept_reports(folder):
         raise BVHRenderError(f"{os.fspath(folder)}: no batch reports under it ({FOLDER}/report*.json); "
                              "render it with 'bvhrender batch IN -o OUT --gallery'")
-    clips = cards(entries.values(), path.parent)
+    clips = cards(read_kept(folder).values(), path.parent)
     title = os.path.basename(os.path.abspath(folder)) or os.fspath(folder)
     files.write_text(path, page(clips, _text(title)))
     return len(clips)

@@ -157,6 +157,23 @@ def test_gallery_errors_are_one_line(tmp_path, rendered):
     assert not (broken / "index.html").exists()
 
 
+def test_someone_elses_index_html_is_never_replaced(dataset, rendered, tmp_path):
+    out = tmp_path / "site"
+    out.mkdir()
+    (out / "index.html").write_text("<p>my own page</p>")
+    assert_one_line_error(batch(dataset, out), "--gallery", "not a bvhrender gallery page", status=2)
+    assert sorted(p.name for p in out.iterdir()) == ["index.html"]  # nothing rendered: refused before any work
+    assert_one_line_error(run_bvhrender("gallery", rendered, "-o", out / "index.html"), "--output", status=2)
+    assert (out / "index.html").read_text() == "<p>my own page</p>"
+    assert run_bvhrender("gallery", rendered, "-q").returncode == 0  # its own page it rebuilds
+
+
+def test_a_run_with_nothing_to_render_leaves_an_empty_page(dataset, tmp_path):
+    out = tmp_path / "none"
+    assert batch(dataset, out, "--glob", "*.none").returncode == 0
+    assert page_data(out / "index.html") == []
+
+
 # -- the page in a real browser ----------------------------------------------------------------
 @pytest.fixture(scope="module")
 def browser():

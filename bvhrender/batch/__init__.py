@@ -147,8 +147,8 @@ def run(
     the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, posters=gallery)
     if report is not None and (replaced := the_plan.replaces(report)) is not None:
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
-    if gallery and (replaced := the_plan.replaces(Path(out_dir, PAGE))) is not None:
-        raise OptionError("gallery", f"its page {os.fspath(Path(out_dir, PAGE))!r} would replace {replaced}")
+    if gallery:
+        _check_page(the_plan, Path(out_dir, PAGE))
     kept = read_kept(out_dir) if gallery and os.path.isdir(out_dir) else {}  # a bad one fails now, not at the end
 
     todo, records = plan.settle(the_plan.jobs, skip_existing)
@@ -179,6 +179,19 @@ def run(
     if gallery:
         _keep(out_dir, shard, records, summary)
     return summary
+
+
+def _check_page(the_plan: plan.Plan, page: Path) -> None:
+    """``OptionError`` for a gallery page that would replace an input, an output or a file of someone else's."""
+    from ..gallery import check_output
+
+    if (replaced := the_plan.replaces(page)) is not None:
+        raise OptionError("gallery", f"its page {os.fspath(page)!r} would replace {replaced}")
+    if page.parent.is_dir():
+        try:
+            check_output(page.parent, page)
+        except OptionError as e:
+            raise OptionError("gallery", e.reason) from None
 
 
 def _keep(out_dir: str | os.PathLike, shard: tuple[int, int] | None, records: list[Record], summary: Summary) -> None:

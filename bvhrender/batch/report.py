@@ -173,14 +173,19 @@ def _entries(report: Path) -> list[dict[str, Any]]:
         raise BVHRenderError(f"{report}: not a bvhrender batch report ({type(e).__name__}: {e})") from None
 
 
+def kept_reports(folder: str | os.PathLike) -> list[Path]:
+    """The reports kept under ``folder`` (``FOLDER/report*.json`` at any depth), oldest first."""
+    found = Path(folder).glob(f"**/{FOLDER}/report*.json")
+    return sorted(found, key=lambda p: (p.stat().st_mtime_ns, os.fsencode(p)))
+
+
 def read_kept(folder: str | os.PathLike) -> dict[str, dict[str, Any]]:
     """Every kept report under ``folder`` (a sharded run's, runs into sub-folders) merged: one
     entry per file, keyed by its output's absolute path (its input's where it has none). A
     newer report's entry wins; a skipped one takes the details it lacks from the entry it
     replaces, so a ``--skip-existing`` rerun keeps them."""
-    reports = sorted(Path(folder).glob(f"**/{FOLDER}/report*.json"), key=lambda p: (p.stat().st_mtime_ns, str(p)))
     merged: dict[str, dict[str, Any]] = {}
-    for report in reports:
+    for report in kept_reports(folder):
         for entry in _entries(report):
             key = _key(entry)
             earlier = merged.get(key)

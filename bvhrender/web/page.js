@@ -111,7 +111,7 @@
   function makeCard() {
     const node = document.createElement("article");
     node.className = "card";
-    node.setAttribute("role", "gridcell");
+    node.setAttribute("role", "option");
     node.innerHTML = '<div class="thumb"><img class="poster" alt="" loading="lazy" decoding="async">'
       + '<span class="badge"></span></div><div class="meta"><div class="name"></div><div class="path"></div>'
       + '<div class="facts"></div><div class="caption"></div><div class="error"></div></div>'; // fixed markup only
