@@ -305,6 +305,8 @@ def test_keyboard_selects_opens_and_closes(rendered, opened):
     assert page.page.text_content("#viewer .name") == page.names()[2]
     page.page.keyboard.press("Escape")
     assert page.js("() => document.getElementById('viewer').hidden")
+    page.page.keyboard.press("End")
+    assert page.js("() => document.querySelector('.card.selected .name').textContent") == page.names()[-1]
 
 
 def test_png_sequences_and_gifs_show_their_frames(tmp_path, opened):

@@ -28,6 +28,7 @@ from .plan import Job
 from .pool import Pool, stoppable
 from .report import (
     FAILED,
+    PAGE,
     RENDERED,
     SKIPPED,
     Record,
@@ -38,8 +39,6 @@ from .report import (
     read_kept,
     write_report,
 )
-
-PAGE = "index.html"  # ``batch --gallery``'s page, inside the output folder
 
 __all__ = ["FAILED", "RENDERED", "SKIPPED", "Record", "Summary", "default_jobs", "run", "write_report"]
 

@@ -286,7 +286,7 @@
     const moves = { ArrowLeft: -1, ArrowRight: 1, ArrowUp: -columns, ArrowDown: columns, Home: -Infinity, End: Infinity };
     if (e.key in moves) {
       const step = moves[e.key];
-      select(selected < 0 ? 0 : Number.isFinite(step) ? selected + step : step < 0 ? 0 : shown.length - 1);
+      select(!Number.isFinite(step) ? (step < 0 ? 0 : shown.length - 1) : selected < 0 ? 0 : selected + step);
     } else if (e.key === "Enter") open();
     else if (e.key === "/") filter.focus();
     else return;
