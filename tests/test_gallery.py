@@ -175,13 +175,17 @@ def test_a_run_with_nothing_to_render_leaves_an_empty_page(dataset, tmp_path):
 
 
 # -- the page in a real browser ----------------------------------------------------------------
+def cannot(reason: str) -> None:
+    """Skip, saying why; under CI, which installs Debian's Chromium, fail instead."""
+    if os.environ.get("CI"):
+        pytest.fail(f"CI must run the browser tests: {reason}")
+    pytest.skip(reason)
+
+
 @pytest.fixture(scope="module")
 def browser():
-    reason = why_not()
-    if reason:
-        if os.environ.get("CI"):
-            pytest.fail(f"CI must run the browser tests: {reason}")
-        pytest.skip(reason)
+    if (reason := why_not()) is not None:
+        cannot(reason)
     with chromium() as b:
         yield b
 
@@ -261,6 +265,8 @@ def test_filtering_narrows_by_substring_glob_and_caption(rendered, opened):
 
 def test_visible_videos_play_and_the_page_is_not_blank(rendered, opened, tmp_path):
     page = opened(rendered / "index.html")
+    if not page.js("() => document.createElement('video').canPlayType('video/mp4; codecs=\"avc1.42E01E\"')"):
+        cannot("this Chromium cannot decode H.264 (Debian's can: tools/system-deps installs it)")
     page.page.wait_for_function("() => document.querySelectorAll('.card video').length === 4 && "
                                 "[...document.querySelectorAll('.card video')].every(v => v.readyState >= 2)")
     before = page.js("() => [...document.querySelectorAll('.card video')].map(v => v.currentTime)")

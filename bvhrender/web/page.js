@@ -179,6 +179,7 @@
     if (c.kind === "mp4") {
       const video = node.video || (node.video = Object.assign(document.createElement("video"),
         { muted: true, loop: true, playsInline: true, preload: "auto" }));
+      video.onerror = () => video.remove(); // a browser without H.264 keeps showing the poster
       video.src = c.src;
       $(".thumb", node).insertBefore(video, $(".badge", node));
       video.play().catch(() => {}); // a page without a user gesture may play muted video only
