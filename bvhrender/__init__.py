@@ -24,7 +24,8 @@ _EXPORTS = {
     "BVHError": "errors", "BVHRenderError": "errors", "OptionError": "errors", "OutputError": "errors",
     "RenderError": "errors",
     "Clip": "clip", "loads": "clip", "load": "readers", "Samples": "readers",
-    "JointClip": "joints", "from_joints": "joints", "Motion": "motion", "InputError": "errors",
+    "plot_3d_motion": "compat", "JointClip": "joints", "from_joints": "joints", "Motion": "motion",
+    "InputError": "errors",
     "ReadOptions": "options", "RenderOptions": "options", "Time": "options",
     "Scene": "scene", "prepare": "scene",
     "Renderer": "gl",
@@ -34,11 +35,12 @@ _EXPORTS = {
 __all__ = [
     "BVHError", "BVHRenderError", "Clip", "InputError", "JointClip", "Motion", "OptionError", "OutputError",
     "ReadOptions", "RenderError", "RenderOptions", "RenderStats", "Renderer", "Samples", "Scene", "Skeleton", "Time",
-    "frames", "from_joints", "load", "loads", "prepare", "render",
+    "frames", "from_joints", "load", "loads", "plot_3d_motion", "prepare", "render",
 ]
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
     from .clip import Clip, loads
+    from .compat import plot_3d_motion
     from .errors import BVHError, BVHRenderError, InputError, OptionError, OutputError, RenderError
     from .gl import Renderer
     from .joints import JointClip, from_joints

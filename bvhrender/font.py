@@ -2,10 +2,15 @@
 
 Each glyph is 5 pixels wide and 9 tall: rows 0-6 above the baseline (capitals and digits),
 rows 7-8 for descenders. Glyphs sit in 6x10 cells (one blank column and row between them).
-Printable ASCII (32-126) is covered; any other character draws as a hollow box.
+Latin-1 is covered (printable ASCII 32-126 and 160-255, so captions in most Western European
+languages read right); any other character draws as a hollow box. Accented letters are built
+from their base letter and an accent: a capital squeezed to five rows under a one-row accent, a
+small letter under a two-row one.
 """
 
 from __future__ import annotations
+
+import unicodedata
 
 import numpy as np
 
@@ -30,6 +35,29 @@ _TABLE = (
 )
 _UNKNOWN = "vhhhhhv00"  # a hollow box
 
+# Latin-1 signs and letters with no base letter to build on, 160-255, in the same encoding.
+_SIGNS = {
+    "\u00a0": "000000000", "¡": "040444440", "¢": "04fkkf400", "£": "698s88v00", "¤": "0heaeh000",
+    "¥": "hhav4v400", "¦": "444044400", "§": "fgehe1u00", "¨": "a00000000", "©": "ehnlnhe00",
+    "ª": "e1fhf0v00", "«": "005aka500", "¬": "0000v1000", "\u00ad": "000v00000", "®": "ehtrlhe00",
+    "¯": "v00000000", "°": "4a4000000", "±": "04v40v000", "²": "c24e00000", "³": "c2c2c0000",
+    "´": "240000000", "µ": "00hhhjdgg", "¶": "fttd55500", "·": "000400000", "¸": "000000048",
+    "¹": "4c4e00000", "º": "ehhe0v000", "»": "00ka5ak00", "¼": "ghi49j710", "½": "ghi4b1270",
+    "¾": "o9q49j710", "¿": "04048ghe0", "Æ": "fkkukkn00", "Ð": "sihthis00", "×": "0ha4ah000",
+    "Ø": "fjlllpu00", "Þ": "guhhugg00", "ß": "ehhihhmg0", "æ": "00a5fkb00", "ð": "k8k2fhe00",
+    "÷": "040v04000", "ø": "00fjlpu00", "þ": "gguhhhugg",
+}
+# Accents: (one row over a capital, two rows over a small letter).
+_ACCENTS = {
+    "grave": ("8", "84"), "acute": ("2", "24"), "circumflex": ("e", "4a"), "tilde": ("b", "dm"),
+    "diaeresis": ("a", "0a"), "ring": ("4", "ea"), "cedilla": None,
+}
+_ACCENTED = {
+    "grave": "ÀÈÌÒÙàèìòù", "acute": "ÁÉÍÓÚÝáéíóúý", "circumflex": "ÂÊÎÔÛâêîôû", "tilde": "ÃÑÕãñõ",
+    "diaeresis": "ÄËÏÖÜäëïöüÿ", "ring": "Åå", "cedilla": "Çç",
+}
+_CAPITAL_ROWS = (0, 1, 3, 4, 6)  # the rows of a capital kept under an accent
+
 
 def _decode(words: list[str]) -> np.ndarray:
     """Base-32 row words to a (len(words), 9, 5) float32 array of 0/1 coverage."""
@@ -38,16 +66,46 @@ def _decode(words: list[str]) -> np.ndarray:
     return bits.astype(np.float32)
 
 
-# Index 0..94 is ASCII 32..126; index 95 is the box for everything else.
-_GLYPHS = _decode(_TABLE.split() + [_UNKNOWN])
-assert _GLYPHS.shape == (96, GLYPH_H, GLYPH_W)
+def _accented(letter: str, accent: str, ascii_words: list[str]) -> str:
+    """The glyph word of ``letter`` (an accented Latin-1 letter) from its base and its accent."""
+    base = unicodedata.normalize("NFD", letter)[0]
+    word = ascii_words[ord(base) - 32]
+    if accent == "cedilla":
+        return word[:7] + "48"
+    over = _ACCENTS[accent]
+    if base.isupper():
+        return over[0] + "0" + "".join(word[r] for r in _CAPITAL_ROWS) + word[7:]
+    return over[1] + word[2:]
+
+
+def _latin1_words(ascii_words: list[str]) -> list[str]:
+    """Glyph words for 160..255, in code order."""
+    made = dict(_SIGNS)
+    for accent, letters in _ACCENTED.items():
+        made.update({c: _accented(c, accent, ascii_words) for c in letters})
+    return [made[chr(code)] for code in range(160, 256)]
+
+
+# Index 0..94 is ASCII 32..126, 95..190 is 160..255, and 191 the box for everything else.
+_ASCII = _TABLE.split()
+_GLYPHS = _decode(_ASCII + _latin1_words(_ASCII) + [_UNKNOWN])
+assert _GLYPHS.shape == (192, GLYPH_H, GLYPH_W)
+_BOX = 191
+
+
+def _glyph_index(code: int) -> int:
+    if 32 <= code <= 126:
+        return code - 32
+    if 160 <= code <= 255:
+        return code - 160 + 95
+    return _BOX
 
 
 def _line_mask(line: str) -> np.ndarray:
     """One line at scale 1: glyphs side by side with a blank column between them."""
     if not line:
         return np.zeros((GLYPH_H, 0), np.float32)
-    codes = np.array([ord(c) - 32 if 32 <= ord(c) <= 126 else 95 for c in line])
+    codes = np.array([_glyph_index(ord(c)) for c in line])
     cells = np.zeros((len(line), GLYPH_H, ADVANCE), np.float32)
     cells[:, :, :GLYPH_W] = _GLYPHS[codes]
     return cells.transpose(1, 0, 2).reshape(GLYPH_H, -1)[:, :-1]

@@ -32,8 +32,21 @@ def test_every_printable_glyph_is_distinct_and_digits_have_ink():
         assert text_mask(d).sum() >= 10
 
 
+def test_latin1_is_covered_and_every_glyph_distinct():
+    """Captions are people's prompts: accents and Latin-1 signs draw as themselves."""
+    codes = [c for c in range(33, 256) if c < 127 or (c > 160 and c != 0xAD)]  # soft hyphen draws as "-"
+    glyphs = {chr(c): text_mask(chr(c)).tobytes() for c in codes}
+    assert len(set(glyphs.values())) == len(glyphs)
+    box = text_mask("\u0101").tobytes()
+    assert box not in glyphs.values()
+    assert np.array_equal(text_mask("\u00ad"), text_mask("-")) and not text_mask("\u00a0").any()
+    # an accented letter is its base letter's ink under an accent
+    e, e_acute = text_mask("e"), text_mask("\u00e9")
+    assert np.array_equal(e_acute[2:], e[2:]) and e_acute[:2].any() and not e[:2].any()
+
+
 def test_unknown_characters_draw_a_box():
-    box = text_mask("\u00e9")
+    box = text_mask("\u0101")
     assert box.shape == (GLYPH_H, GLYPH_W)
     assert box[0].all() and box[6].all() and box[:7, 0].all() and box[:7, -1].all()
     assert np.array_equal(text_mask("\t"), box)

@@ -1,0 +1,81 @@
+"""Drop-in replacements for the plotting functions research code copies from repository to
+repository, so that switching to bvhrender is one changed import.
+
+``plot_3d_motion`` takes the arguments of the matplotlib function of that name in the
+HumanML3D, MDM and T2M-GPT code bases (and their forks) and writes the same kind of video: the
+figure followed by the camera over a floor, the title above it, ground-truth frames in a second
+colour. It needs neither matplotlib nor a system ffmpeg.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from . import camera, skeletons
+from .errors import OptionError
+from .joints import make
+from .options import RenderOptions
+from .pipeline import RenderStats, render
+
+DPI = 100  # matplotlib's default: figsize (inches) x 100 = pixels
+GENERATED, GROUND_TRUTH = "#dd5a37", "#4d84aa"  # the original's first orange and first blue
+# The original scales some datasets "for visualisation"; only the flip of two of them changes
+# what a picture shows (bvhrender frames any scale itself).
+_FLIPPED = ("humanact12", "uestc")
+_SCALE = {"kit": 0.003, "humanml": 1.3}
+
+
+def _rig(kinematic_tree: Sequence[Sequence[int]], joints: int) -> skeletons.Rig:
+    """The skeleton the chains describe: a preset's (with its joint names, so sides are
+    tinted) when they are that preset's chains, else joints named by number."""
+    chains = [[int(j) for j in chain] for chain in kinematic_tree]
+    for name, preset in (("t2m", skeletons.T2M_CHAINS), ("kit", skeletons.KIT_CHAINS)):
+        if chains == preset and len(skeletons.PRESETS[name]) == joints:
+            return skeletons.PRESETS[name]
+    parents = [-1] * joints
+    for chain in chains:
+        for parent, child in zip(chain, chain[1:]):
+            if not (0 <= parent < joints and 0 <= child < joints):
+                raise OptionError("kinematic_tree", f"joint {max(parent, child)} is not among the {joints} joints")
+            parents[child] = parent
+    names = tuple(f"joint{j}" for j in range(joints))
+    skeletons.check_parents(names, tuple(parents), "kinematic_tree")
+    return skeletons.Rig("kinematic_tree", names, tuple(parents))
+
+
+def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequence[int]], joints: Any, title: str,
+                   dataset: str | None = None, figsize: tuple[float, float] = (3, 3), fps: float = 120,
+                   radius: float = 3, vis_mode: str = "default", gt_frames: Sequence[int] = (),
+                   **options: Any) -> RenderStats:
+    """Write the motion ``joints`` (F, J, 3) as the MP4 or GIF ``save_path`` names.
+
+    ``kinematic_tree``: the chains of joint indices drawn as lines; ``title``: the caption
+    (wrapped to the width); ``dataset``: ``humanact12`` and ``uestc`` are stored upside down
+    and flipped, as the original does; ``figsize``: inches at 100 dpi; ``fps``: the motion's
+    (and the video's) rate; ``radius``: the extent of the view in the data's units, as the
+    original's axis limits; ``vis_mode``: ``gt`` draws the whole motion in the ground-truth
+    colour; ``gt_frames``: frames drawn in that colour. ``options``: any ``RenderOptions``
+    field, to go beyond the original (``style="bones"``, ``label=True``).
+    """
+    data = np.asarray(joints, np.float64)
+    data = data.reshape(len(data), -1, 3) if data.ndim == 2 else data
+    if dataset in _FLIPPED:
+        data = -data
+    width, height = (2 * max(8, round(DPI * float(s) / 2)) for s in figsize)  # even, as H.264 needs
+    radius = float(radius) / _SCALE.get(dataset or "", 1.0)
+    # The original's axes span ``radius`` in height; a camera this far shows about that much.
+    distance = radius / (2 * math.tan(math.radians(camera.FOV_Y) / 2))
+    clip = make(data, skeleton=_rig(kinematic_tree, data.shape[1]), fps=fps)
+    base = RenderOptions(style="bones", width=width, height=height, camera="follow", distance=distance,
+                         title=title or None, color=GROUND_TRUTH if vis_mode == "gt" else GENERATED,
+                         up="y")
+    frames = sorted({int(f) for f in gt_frames})
+    if frames:
+        options.setdefault("highlight_frames", ",".join(f"{f}:{f + 1}" for f in frames))
+        options.setdefault("highlight_color", GROUND_TRUTH)
+    return render(clip, save_path, base.replace(**options))

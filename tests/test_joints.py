@@ -1,0 +1,238 @@
+"""Joint arrays as motion-generation research writes them: positions, feature vectors, MDM
+results files, skeleton presets, and the safety of reading pickles."""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+
+import bvhrender
+from bvhrender import skeletons
+from bvhrender.errors import InputError, OptionError
+from bvhrender.features import decode as decode_features
+
+from conftest import WALK, assert_one_line_error, decode, run_bvhrender
+from motion_synth import encode_features, mdm_results, t2m_walk
+
+
+@pytest.fixture
+def walk_npy(tmp_path):
+    path = tmp_path / "walk.npy"
+    np.save(path, t2m_walk(30))
+    return path
+
+
+def test_a_t2m_array_is_a_clip_with_the_preset_skeleton(walk_npy):
+    clip = bvhrender.load(walk_npy)
+    assert isinstance(clip, bvhrender.JointClip) and isinstance(clip, bvhrender.Motion)
+    assert clip.names[0] == "pelvis" and clip.names[15] == "head" and len(clip.names) == 22
+    assert clip.parents.tolist() == [-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19]
+    assert clip.fps == 20 and "only preset with 22 joints" in clip.rig_reason
+    assert clip.up_axis() == "y" and 1.4 < clip.figure_height() < 1.9  # metres, a person
+    np.testing.assert_array_equal(clip.world_positions(), t2m_walk(30).astype(np.float64))
+
+
+@pytest.mark.parametrize("layout", ["flat", "mdm", "npz"])
+def test_every_layout_of_the_same_positions_reads_the_same(tmp_path, layout):
+    walk = t2m_walk(30)
+    path = tmp_path / f"walk.{'npz' if layout == 'npz' else 'npy'}"
+    if layout == "flat":
+        np.save(path, walk.reshape(30, -1))
+    elif layout == "mdm":
+        np.save(path, walk.transpose(1, 2, 0))  # (J, 3, F)
+    else:
+        np.savez(path, joints=walk, text=np.array(["not motion"]))
+    np.testing.assert_array_equal(bvhrender.load(path).world_positions(), walk.astype(np.float64))
+
+
+def test_npz_with_two_candidates_needs_a_key(tmp_path):
+    path = tmp_path / "two.npz"
+    np.savez(path, a=t2m_walk(10), b=t2m_walk(12))
+    with pytest.raises(InputError, match=r"several arrays that could be motion.*a \(10, 22, 3\).*--key"):
+        bvhrender.load(path)
+    assert len(bvhrender.load(path, key="b")) == 12
+    with pytest.raises(InputError, match=r"no array 'c'"):
+        bvhrender.load(path, key="c")
+
+
+def test_feature_vectors_decode_to_the_positions_they_encode(tmp_path):
+    walk = t2m_walk(40).astype(np.float64)
+    walk -= walk[:1, :1] * np.array([1.0, 0.0, 1.0])  # the decode starts the root at x = z = 0
+    theta = np.linspace(0.0, 1.2, len(walk))  # a turning heading exercises the rotations
+    feats = encode_features(walk, theta)
+    assert feats.shape == (40, 263)
+    np.testing.assert_allclose(decode_features(feats), walk, atol=1e-12)
+    # normalised, as models emit them, and de-normalised by --mean/--std
+    mean, std = feats.mean(axis=0), feats.std(axis=0) + 0.5
+    np.save(tmp_path / "Mean.npy", mean)
+    np.save(tmp_path / "Std.npy", std)
+    np.save(tmp_path / "gen.npy", (feats - mean) / std)
+    clip = bvhrender.load(tmp_path / "gen.npy", mean=str(tmp_path / "Mean.npy"), std=str(tmp_path / "Std.npy"))
+    np.testing.assert_allclose(clip.world_positions(), walk, atol=1e-9)
+
+
+def test_kit_features_decode_with_the_kit_preset(tmp_path):
+    rng = np.random.default_rng(1)
+    feats = rng.normal(size=(12, 251)) * 0.01
+    np.save(tmp_path / "kit.npy", feats)
+    clip = bvhrender.load(tmp_path / "kit.npy")
+    assert len(clip.names) == 21 and clip.fps == 12.5 and clip.names[0] == "root"
+
+
+def test_mdm_results_give_every_sample_trimmed_and_captioned(tmp_path):
+    np.save(tmp_path / "results.npy", mdm_results(samples=3, repetitions=2, frames=20))
+    clips = bvhrender.load(tmp_path / "results.npy")
+    assert isinstance(clips, bvhrender.Samples) and len(clips) == 6 and clips.columns == 3
+    assert [len(c) for c in clips] == [20, 18, 16, 20, 18, 16]
+    assert clips[4].caption == "a person walks forward, take 4" and clips[4].name == "results_04"
+    one = bvhrender.load(tmp_path / "results.npy", sample=4)
+    assert isinstance(one, bvhrender.JointClip) and len(one) == 18
+
+
+def test_results_render_one_output_per_sample_beside_the_named_one(tmp_path):
+    np.save(tmp_path / "results.npy", mdm_results(samples=2, repetitions=1, frames=6))
+    result = run_bvhrender(tmp_path / "results.npy", "-o", tmp_path / "out.mp4", "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    assert "out_00.mp4" in result.stderr and "out_01.mp4" in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out_00.mp4", "out_01.mp4", "results.npy"]
+    assert [len(decode(tmp_path / f"out_0{i}.mp4")[1]) for i in (0, 1)] == [6, 4]
+
+
+def test_results_in_a_grid_are_rows_of_repetitions(tmp_path):
+    np.save(tmp_path / "results.npy", mdm_results(samples=3, repetitions=2, frames=6))
+    scene = bvhrender.prepare(str(tmp_path / "results.npy"), layout="grid", width=300, height=200,
+                              columns=bvhrender.load(tmp_path / "results.npy").columns)
+    ports = [v.viewport for v in scene.views]
+    assert ports == [(0, 0, 100, 100), (100, 0, 100, 100), (200, 0, 100, 100),
+                     (0, 100, 100, 100), (100, 100, 100, 100), (200, 100, 100, 100)]
+    stats = bvhrender.render(str(tmp_path / "results.npy"), tmp_path / "grid.mp4", layout="grid", width=96,
+                             height=64)
+    assert stats.outputs == (str(tmp_path / "grid.mp4"),) and len(decode(tmp_path / "grid.mp4")[1]) == 6
+
+
+def test_a_pickle_that_would_run_code_is_refused_and_runs_nothing(tmp_path):
+    victim = tmp_path / "pwned.txt"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(victim), "w"))
+
+    path = tmp_path / "results.npy"
+    np.save(path, np.array({"motion": Payload()}, dtype=object), allow_pickle=True)
+    with pytest.raises(InputError, match=r"refused to unpickle (builtins|io)\.open"):
+        bvhrender.load(path)
+    result = run_bvhrender(path, "-o", tmp_path / "out.mp4")
+    assert_one_line_error(result, str(path), "refused to unpickle")
+    assert not victim.exists() and not (tmp_path / "out.mp4").exists()
+
+
+def test_plain_data_pickles_of_every_protocol_are_read(tmp_path):
+    data = mdm_results(samples=1, repetitions=1, frames=5)
+    for protocol in (2, 3, 4, 5):
+        path = tmp_path / f"p{protocol}.npy"
+        array = np.array(data, dtype=object)
+        with open(path, "wb") as f:  # what np.save writes, at each protocol
+            np.lib.format.write_array_header_1_0(f, np.lib.format.header_data_from_array_1_0(array))
+            pickle.dump(array, f, protocol=protocol)
+        assert len(bvhrender.load(path)[0]) == 5, protocol
+    assert pickle.HIGHEST_PROTOCOL >= 5
+
+
+@pytest.mark.parametrize("array, message", [
+    (np.zeros((10, 5)), r"shape \(10, 5\): expected joint positions"),
+    (np.zeros((0, 22, 3)), r"shape \(0, 22, 3\): no frames"),
+    (np.zeros((10, 23, 3)), r"no skeleton preset has 23 joints \(presets: t2m \(22 joints\)"),
+    (np.array(["a", "b"]), r"holds dtype <U1, not numbers"),
+])
+def test_bad_arrays_name_the_file_and_shape(tmp_path, array, message):
+    path = tmp_path / "bad.npy"
+    np.save(path, array)
+    with pytest.raises(InputError, match=message) as info:
+        bvhrender.load(path)
+    assert str(info.value).startswith(str(path))
+
+
+def test_nan_frames_are_listed(tmp_path):
+    walk = t2m_walk(10)
+    walk[[3, 7], 4] = np.nan
+    np.save(tmp_path / "nan.npy", walk)
+    result = run_bvhrender(tmp_path / "nan.npy", "-o", tmp_path / "out.mp4")
+    assert_one_line_error(result, "nan.npy", "NaN or infinite values in 2 frames (3, 7)")
+    assert not (tmp_path / "out.mp4").exists()
+
+
+def test_skeleton_flag_presets_and_rig_files(tmp_path, walk_npy):
+    result = run_bvhrender(walk_npy, "-o", tmp_path / "o.mp4", "--skeleton", "kit")
+    assert_one_line_error(result, "walk.npy", "has 22 joints but the skeleton 'kit' has 21")
+    rig = tmp_path / "rig.json"
+    rig.write_text(json.dumps({"names": [f"j{i}" for i in range(22)], "parents": [-1] + list(range(21)), "fps": 60}))
+    clip = bvhrender.load(walk_npy, skeleton=str(rig))
+    assert clip.names[3] == "j3" and clip.parents[5] == 4 and clip.fps == 60
+    rig.write_text(json.dumps({"names": ["a", "b"], "parents": [-1, 1]}))
+    with pytest.raises(InputError, match=r"rig.json: joint 1 \('b'\) has parent 1"):
+        skeletons.named(str(rig))
+    with pytest.raises(OptionError, match=r"unknown skeleton 'smp'"):
+        bvhrender.load(walk_npy, skeleton="smp")
+    assert bvhrender.load(walk_npy, skeleton="humanml3d", input_fps=30).fps == 30
+
+
+def test_usage_errors_come_before_any_work(tmp_path, walk_npy):
+    result = run_bvhrender(walk_npy, "-o", tmp_path / "o.mp4", "--mean", tmp_path / "m.npy")
+    assert_one_line_error(result, "--std", status=2)
+    result = run_bvhrender(walk_npy, "-o", tmp_path / "o.mp4", "--input-fps", "0")
+    assert_one_line_error(result, "--input-fps", status=2)
+
+
+def test_info_says_which_skeleton_and_rate_and_why(cli, walk_npy):
+    result = cli("info", walk_npy)
+    assert result.exit_code == 0, result.stderr
+    assert "skeleton:    t2m: the only preset with 22 joints" in result.stdout
+    assert "20 fps (t2m's dataset rate" in result.stdout and "metres" in result.stdout
+    doc = json.loads(cli("info", walk_npy, "--json").stdout)
+    assert doc["kind"] == "joints" and doc["joints"] == 22 and doc["skeleton"].startswith("t2m")
+
+
+def test_from_joints_wraps_an_array_without_touching_it():
+    walk = t2m_walk(8)
+    clip = bvhrender.from_joints(walk, fps=25)
+    assert clip.fps == 25 and walk.flags.writeable
+    frames = list(bvhrender.frames(clip, width=64, height=48))
+    assert len(frames) == 8 and frames[0].shape == (48, 64, 3)
+    assert bvhrender.from_joints(walk[:, :17], skeleton="h36m").names[10] == "head"
+
+
+def test_the_array_path_draws_what_the_bvh_path_draws(tmp_path):
+    """The same motion as a BVH and as its joint positions on the same tree: the same scene."""
+    clip = bvhrender.load(WALK)
+    rig = tmp_path / "rig.json"
+    rig.write_text(json.dumps({"names": list(clip.names), "parents": clip.parents.tolist()}))
+    joints = bvhrender.from_joints(clip.world_positions(), skeleton=str(rig), fps=clip.fps)
+    a = bvhrender.prepare(clip, width=64, height=48)
+    b = bvhrender.prepare(joints, width=64, height=48)
+    np.testing.assert_allclose(b.positions(0, [0, 5, 50]), a.positions(0, [0, 5, 50]), atol=1e-9)
+    assert b.fps == a.fps and b.length == a.length and b.up == a.up
+
+
+def test_plot_3d_motion_is_a_drop_in(tmp_path):
+    """The research code's call, unchanged: chains, (F, J, 3) joints, a title, fps; figsize in
+    inches at 100 dpi."""
+    from bvhrender.skeletons import T2M_CHAINS
+
+    out = tmp_path / "sample.mp4"
+    walk = t2m_walk(12)
+    stats = bvhrender.plot_3d_motion(str(out), T2M_CHAINS, walk, "a person walks forward", dataset="humanml",
+                                     figsize=(1.6, 1.2), fps=20)
+    meta, frames = decode(out)
+    assert stats.frames == 12 and len(frames) == 12 and meta["size"] == (160, 120) and meta["fps"] == 20
+    # the figure is drawn, and the title is written across the top
+    plain = bvhrender.plot_3d_motion(str(tmp_path / "plain.mp4"), T2M_CHAINS, walk, "", figsize=(1.6, 1.2), fps=20)
+    assert plain.frames == 12
+    _, untitled = decode(tmp_path / "plain.mp4")
+    top = slice(0, 12)
+    assert np.abs(frames[0][top].astype(int) - untitled[0][top].astype(int)).max() > 100
+    # any tree, not only the presets': joints named by number
+    bvhrender.plot_3d_motion(str(tmp_path / "arm.gif"), [[0, 1, 2, 3]], walk[:, [0, 3, 6, 9]], "arm", fps=10)
+    assert (tmp_path / "arm.gif").stat().st_size > 0
