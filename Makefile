@@ -33,6 +33,7 @@ bench: install
 	$(BIN)/python bench/bench_encode.py
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_batch.py
+	$(BIN)/python bench/bench_arrays.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .hypothesis build *.egg-info

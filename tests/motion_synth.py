@@ -18,7 +18,8 @@ T2M_FROM_WALK = ["Hips", "LeftUpLeg", "RightUpLeg", "Spine", "LeftLeg", "RightLe
 
 
 def t2m_walk(frames: int | None = None) -> np.ndarray:
-    """The fixture walk as HumanML3D joints: (F, 22, 3) float32, metres, Y up."""
+    """The fixture walk as HumanML3D joints: (F, 22, 3) float32, metres, Y up (repeated from
+    its start when more frames are asked for than it has)."""
     clip = bvhrender.load(WALK)
     pos = clip.world_positions() / 100.0  # the capture is in centimetres
     cols = []
@@ -28,7 +29,7 @@ def t2m_walk(frames: int | None = None) -> np.ndarray:
         else:
             cols.append(pos[:, clip.names.index(joint)])
     out = np.stack(cols, axis=1).astype(np.float32)
-    return out if frames is None else out[:frames]
+    return out if frames is None else np.resize(out, (frames,) + out.shape[1:])
 
 
 def _rotate_y(theta: np.ndarray, v: np.ndarray) -> np.ndarray:
