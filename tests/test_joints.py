@@ -236,3 +236,18 @@ def test_plot_3d_motion_is_a_drop_in(tmp_path):
     # any tree, not only the presets': joints named by number
     bvhrender.plot_3d_motion(str(tmp_path / "arm.gif"), [[0, 1, 2, 3]], walk[:, [0, 3, 6, 9]], "arm", fps=10)
     assert (tmp_path / "arm.gif").stat().st_size > 0
+
+
+def test_check_and_sheet_take_arrays(tmp_path, walk_npy):
+    golden = tmp_path / "golden"
+    assert run_bvhrender("check", walk_npy, "--golden", golden, "--update", "--size", "64x48").returncode == 0
+    assert sorted(p.name for p in golden.iterdir())[-1] == "options.json"
+    result = run_bvhrender("check", walk_npy, "--golden", golden)
+    assert result.returncode == 0 and "1 of 1 clips passed" in result.stderr
+    np.save(tmp_path / "results.npy", mdm_results(samples=2, repetitions=1, frames=6))
+    result = run_bvhrender("sheet", tmp_path / "results.npy", "-o", tmp_path / "s.png")
+    assert_one_line_error(result, "results.npy: holds 2 samples: choose one with --sample N (0 to 1)")
+    result = run_bvhrender("sheet", tmp_path / "results.npy", "-o", tmp_path / "s.png", "--sample", "1",
+                           "--size", "64x48", "--frames", "2")
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "s.png").is_file()
