@@ -67,10 +67,10 @@ def load_one(path: str | os.PathLike, read: ReadOptions) -> Motion:
 
 
 def is_array_file(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a NumPy file: by its extension, else (``.bvh`` or none) by its magic."""
+    """Whether ``path`` is a NumPy file: by its extension, else by its first bytes."""
     suffix = os.path.splitext(os.fspath(path))[1].lower()
-    if suffix in ARRAY_SUFFIXES or suffix == ".bvh":
-        return suffix != ".bvh"
+    if suffix in SUFFIXES:
+        return suffix in ARRAY_SUFFIXES
     try:
         with open(path, "rb") as f:
             head = f.read(6)
