@@ -33,7 +33,11 @@ bench: install
 	$(BIN)/python bench/bench_encode.py
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_batch.py
+<<<<<<< HEAD
 	$(BIN)/python bench/bench_gallery.py
+=======
+	$(BIN)/python bench/bench_arrays.py
+>>>>>>> main
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .hypothesis build *.egg-info

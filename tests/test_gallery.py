@@ -13,13 +13,13 @@ from pathlib import Path
 import imageio.v3 as iio
 import numpy as np
 import pytest
-from motion_synth import mdm_results
 
 from bvhrender import gallery, poster
 from bvhrender.batch.report import FOLDER
 
 from browser import chromium, why_not
 from conftest import CHAIN, WALK, ZOMBIE, assert_one_line_error, run_bvhrender
+from motion_synth import mdm_results
 
 XSS = "<img src=x onerror=alert(1)>"
 CAPTION = "</script><script>alert(2)</script> a person waves & <b>bows</b>"
