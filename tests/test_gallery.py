@@ -134,6 +134,21 @@ def test_skip_existing_rerun_keeps_each_clips_details(dataset, rendered, tmp_pat
     assert cards["walk.bvh"]["status"] == "skipped" and cards["walk.bvh"]["joints"] == 19
 
 
+def test_a_folder_rendered_without_gallery_gets_its_details_without_rendering_again(tmp_path):
+    src, out = tmp_path / "in", tmp_path / "out"
+    src.mkdir()
+    shutil.copy(ZOMBIE, src / "zombie.bvh")
+    plain = run_bvhrender("batch", src, "-o", out, "--size", SIZE, "--end", 12, "-q")
+    assert plain.returncode == 0 and not (out / "zombie.poster.png").exists() and not (out / FOLDER).exists()
+    video = (out / "zombie.mp4").stat().st_mtime_ns
+    assert batch(src, out, "--skip-existing").returncode == 0
+    (entry,) = kept(out)["files"]
+    assert (entry["status"], entry["joints"], entry["up_axis"], entry["rel_poster"]) == \
+        ("skipped", 75, "z", "zombie.poster.png")
+    assert (out / "zombie.mp4").stat().st_mtime_ns == video and kept(out)["summary"]["frames"] == 0
+    assert iio.imread(out / "zombie.poster.png").std() > 5
+
+
 def test_gallery_merges_every_shards_report(dataset, tmp_path):
     out = tmp_path / "sharded"
     for shard in ("0/2", "1/2"):

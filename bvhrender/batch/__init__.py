@@ -14,6 +14,7 @@ callbacks. Workers are spawned, so a script calling ``run`` must do so under
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Callable
@@ -132,8 +133,9 @@ def run(
 
     ``gallery``: a poster beside each output (``poster.py``), the run's report kept inside
     ``out_dir`` (``report.kept_report``; files skipped by ``skip_existing`` take their details
-    from the reports kept there before) and, at the end, the page ``OUT/index.html`` of every
-    report kept there (``gallery.py``).
+    from the reports kept there before, or are read and described, not rendered, where none
+    has them) and, at the end, the page ``OUT/index.html`` of every report kept there
+    (``gallery.py``).
 
     ``on_plan(n)`` once the plan is made: n records are to come, through ``on_record(record)``
     as each file fails or is rendered (files skipped by ``skip_existing`` are only counted);
@@ -152,6 +154,10 @@ def run(
 
     todo, records = plan.settle(the_plan.jobs, skip_existing)
     records = [r.carried(kept[key_of(r)]) if key_of(r) in kept else r for r in records]
+    if gallery:  # a file skipped with no details known (rendered without --gallery): described, not rendered
+        unknown = {r.input for r in records if r.joints is None or r.poster is None}
+        todo += [dataclasses.replace(job, describes=True) for job in the_plan.jobs if job.input in unknown]
+        records = [r for r in records if r.input not in unknown]
     todo, refused, made = plan.make_folders(todo, out_dir) if todo else ([], [], [])
     failed = the_plan.failed + refused
     records += failed

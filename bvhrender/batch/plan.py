@@ -32,6 +32,7 @@ class Job:
     output: str
     size: int  # the BVH's bytes: its length, near enough to balance the workers
     poster: str | None = None  # where its poster goes (``batch --gallery``), beside the output
+    describes: bool = False  # up to date: only its details and poster are wanted (``batch --gallery``)
 
     @property
     def sequence(self) -> bool:

@@ -25,7 +25,7 @@ from ..options import ReadOptions, RenderOptions
 from ..pipeline import render
 from ..readers import Samples, load
 from .plan import Job
-from .report import RENDERED, Record, details, failure
+from .report import RENDERED, SKIPPED, Record, details, failure
 
 REPORT_EVERY_S = 0.1  # frames are reported at most this often: a message per frame costs more than a frame
 
@@ -64,22 +64,29 @@ class _FrameReporter:
 
 def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Renderer, conn: Connection) -> Record:
     """One file to its record (with what ``info`` says of it), and its poster when the job has
-    one. Nothing is removed first: the sink replaces the output only once the new one is
+    one; for a job that only ``describes`` (its output is up to date), the details and poster
+    alone. Nothing is removed first: the sink replaces the output only once the new one is
     complete, so a failed re-render leaves the old output as it was."""
     started = time.perf_counter()
     try:
         clip = load(job.input, read)
         several = isinstance(clip, Samples)  # rendered as ``render`` renders them, an output each: none to describe
-        stats = render(job.input if several else clip, job.output, options, read=read, renderer=renderer,
-                       progress=_FrameReporter(conn))
+        stats = None if job.describes else render(job.input if several else clip, job.output, options, read=read,
+                                                 renderer=renderer, progress=_FrameReporter(conn))
         about = {} if several else details(describe(clip))
         made = None if several else job.poster
         if made is not None:
             poster.write(made, clip, options, renderer, GIF_MAX_FPS if job.output.endswith(".gif") else None)
     except Exception as e:  # one bad file never stops the rest
+        if job.describes:  # its output stands: still skipped, saying why its details are missing
+            error = failure(job.input, job.output, e).error
+            return Record(job.input, job.output, SKIPPED, f"{error} (no details for the gallery)")
         return failure(job.input, job.output, e, time.perf_counter() - started)
-    return Record(job.input, job.output, RENDERED, None, stats.frames, round(time.perf_counter() - started, 3),
-                  **about, camera=options.camera, poster=made)
+    seconds = round(time.perf_counter() - started, 3)
+    if stats is None:
+        return Record(job.input, job.output, SKIPPED, None, 0, seconds, **about, poster=made)
+    return Record(job.input, job.output, RENDERED, None, stats.frames, seconds, **about, camera=options.camera,
+                  poster=made)
 
 
 def serve(conn: Connection, options: RenderOptions, read: ReadOptions, device: int | None) -> None:
