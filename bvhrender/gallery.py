@@ -107,7 +107,7 @@ def page(clips: list[dict[str, Any]], title: str) -> str:
     script = _asset("page.js")
     digest = base64.b64encode(hashlib.sha256(script.encode("utf-8")).digest()).decode("ascii")
     slots = {"title": html.escape(title), "css": _asset("page.css"), "js": script,
-             "script_hash": f"'sha256-{digest}'", "data": script_json({"title": title, "clips": clips})}
+             "script_hash": f"'sha256-{digest}'", "data": script_json({"clips": clips})}
     return _SLOT.sub(lambda m: slots[m.group(1)], _asset("page.html"))  # one pass: no value is read as a slot
 
 
