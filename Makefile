@@ -33,11 +33,8 @@ bench: install
 	$(BIN)/python bench/bench_encode.py
 	$(BIN)/python bench/bench_render.py
 	$(BIN)/python bench/bench_batch.py
-<<<<<<< HEAD
-	$(BIN)/python bench/bench_gallery.py
-=======
 	$(BIN)/python bench/bench_arrays.py
->>>>>>> main
+	$(BIN)/python bench/bench_gallery.py
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .hypothesis build *.egg-info
