@@ -29,7 +29,7 @@ BROKEN = "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n}\n"  # line 4: two numbers
 
 
 def batch(src: Path, out: Path, *args: object):
-    return run_bvhrender("batch", src, "-o", out, "--size", SIZE, "--end", 12, "-q", "--gallery", *args)
+    return run_bvhrender("batch", src, "-o", out, "--size", SIZE, "--end", 12, "-q", "--gallery", "-j", 1, *args)
 
 
 @pytest.fixture(scope="module")
@@ -89,7 +89,7 @@ def test_a_generated_samples_caption_reaches_its_card(tmp_path):
             allow_pickle=True)
     out = tmp_path / "out"
     result = run_bvhrender("batch", src, "-o", out, "--glob", "*.npy", "--sample", 1, "--size", SIZE, "-q",
-                           "--gallery")
+                           "--gallery", "-j", 1)
     assert result.returncode == 0, result.stderr
     (card,) = page_data(out / "index.html")
     assert card["caption"] == "a person walks forward, take 1" and card["joints"] == 22
@@ -138,7 +138,7 @@ def test_a_folder_rendered_without_gallery_gets_its_details_without_rendering_ag
     src, out = tmp_path / "in", tmp_path / "out"
     src.mkdir()
     shutil.copy(ZOMBIE, src / "zombie.bvh")
-    plain = run_bvhrender("batch", src, "-o", out, "--size", SIZE, "--end", 12, "-q")
+    plain = run_bvhrender("batch", src, "-o", out, "--size", SIZE, "--end", 12, "-q", "-j", 1)
     assert plain.returncode == 0 and not (out / "zombie.poster.png").exists() and not (out / FOLDER).exists()
     video = (out / "zombie.mp4").stat().st_mtime_ns
     assert batch(src, out, "--skip-existing").returncode == 0
@@ -152,7 +152,7 @@ def test_a_folder_rendered_without_gallery_gets_its_details_without_rendering_ag
 def test_gallery_merges_every_shards_report(dataset, tmp_path):
     out = tmp_path / "sharded"
     for shard in ("0/2", "1/2"):
-        batch(dataset, out, "--shard", shard, "-j", "1")
+        batch(dataset, out, "--shard", shard)
     assert sorted(p.name for p in (out / FOLDER).iterdir()) == ["report-0-of-2.json", "report-1-of-2.json"]
     result = run_bvhrender("gallery", out, "-o", out / "all.html")
     assert result.returncode == 0 and "5 clips" in result.stderr, result.stderr
