@@ -23,18 +23,19 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from . import camera, figure, floor, timeline, units
-from .clip import Clip, load
 from .errors import OptionError, RenderError
 from .frame import Frame, Stage, Tile
 from .labels import Labels
+from .motion import Motion
 from .options import MAX_FPS, MIN_FPS, ReadOptions, RenderOptions, build, parse_color
+from .readers import load
 
 CHUNK = 512  # output frames of world positions held at once
 _MAX_BOXES = 4096  # per-frame boxes merged down to this many for framing
 _PALETTE = ("#5aa9e6", "#f08a4b", "#7bc96f", "#c792ea", "#f2c14e", "#ef6f8e")  # overlay clips 2+
 _DISTANCE = (1e-3, 1e3)  # a fixed camera's distance, in figure sizes: nearer is inside it, farther a dot
 
-ClipLike = Clip | str | os.PathLike
+ClipLike = Motion | str | os.PathLike
 
 # Z-up to Y-up and back: quarter turns about X, so clips with different up axes share one scene.
 _TURN = {("z", "y"): np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
@@ -99,10 +100,10 @@ class Scene:
     decided for the user (the summary line prints them).
     """
 
-    def __init__(self, clips: Clip | Sequence[Clip], options: RenderOptions | None = None, *,
+    def __init__(self, clips: Motion | Sequence[Motion], options: RenderOptions | None = None, *,
                  max_fps: float | None = None):
         o = self.options = options or RenderOptions()
-        self.clips = [clips] if isinstance(clips, Clip) else list(clips)
+        self.clips = [clips] if isinstance(clips, Motion) else list(clips)
         self._clock(max_fps)
         self.up = self.clips[0].up_axis() if o.up == "auto" else o.up
         self.upv = camera.UP[self.up]
@@ -127,8 +128,8 @@ class Scene:
         self.views = self._layout(boxes, roots, sizes, front, self._grounds(lowest, sizes))
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
                               [(v.viewport, v.clips, v.angle if o.views else None) for v in self.views],
-                              o.width, o.height,
-                              overlay=self.overlay, stamped=o.label, length=self.length)
+                              o.width, o.height, overlay=self.overlay, stamped=o.label, length=self.length,
+                              captions=[c.caption for c in self.clips], title=o.title)
 
     def _clock(self, max_fps: float | None) -> None:
         """Every clip's timeline on one output rate: asked for, else the first clip's, within
@@ -221,13 +222,9 @@ class Scene:
         o, n = self.options, len(self.clips)
         groups = [tuple(range(n))] if self.overlay or n == 1 else [(i,) for i in range(n)]
         angles = o.views or (o.view,)
-        rows, cols = (len(groups), len(angles)) if o.views else (1, len(groups))
-        w, h = o.width, o.height
-        tiles = []
-        for k, (group, angle) in enumerate((g, a) for g in groups for a in angles):
-            r, c = divmod(k, cols)
-            x0, x1, y0, y1 = c * w // cols, (c + 1) * w // cols, r * h // rows, (r + 1) * h // rows
-            tiles.append(_TileSpec((x0, y0, x1 - x0, y1 - y0), group, angle))
+        cells = [(g, a) for g in groups for a in angles]  # a row per group, a column per view
+        ports = _grid(len(cells), o.width, o.height, len(angles) if o.views else self._columns(len(groups)))
+        tiles = [_TileSpec(vp, g, a) for vp, (g, a) in zip(ports, cells)]
         survey = _Survey(boxes, roots, sizes, front)
         self.camera_mode = "fit" if o.camera == "auto" else o.camera
         rigs = self._rigs(self.camera_mode, tiles, survey)
@@ -275,6 +272,12 @@ class Scene:
             near = float(np.linalg.norm(rig.base.eye - rig.base.target))
             distances.append(near * max(1.0, typical / camera.FOLLOW_FILL))
         return self._rigs("follow", tiles, survey, camera.EDGE, distances)
+
+    def _columns(self, tiles: int) -> int:
+        """Tiles per row: all in one row, or for ``grid`` the asked columns, else about square."""
+        if self.options.layout != "grid":
+            return tiles
+        return min(tiles, self.options.columns or math.ceil(math.sqrt(tiles)))
 
     def _rig(self, kind: str, tile: _TileSpec, distance: float | None, survey: _Survey, margin: float) -> camera.Rig:
         o = self.options
@@ -330,6 +333,16 @@ class Scene:
         return order
 
 
+def _grid(tiles: int, width: int, height: int, columns: int) -> list[tuple[int, int, int, int]]:
+    """Viewports (x, y from the top, width, height) of ``tiles`` in rows of ``columns``, filling
+    the frame with no pixel between or left over."""
+    rows = -(-tiles // columns)
+    xs = [c * width // columns for c in range(columns + 1)]
+    ys = [r * height // rows for r in range(rows + 1)]
+    return [(xs[k % columns], ys[k // columns], xs[k % columns + 1] - xs[k % columns],
+             ys[k // columns + 1] - ys[k // columns]) for k in range(tiles)]
+
+
 def _check_distance(distance: float | None, size: float) -> None:
     """``OptionError`` for a fixed camera distance inside the figure or so far it is a dot."""
     if distance is not None and not _DISTANCE[0] * size <= distance <= _DISTANCE[1] * size:
@@ -338,14 +351,18 @@ def _check_distance(distance: float | None, size: float) -> None:
                                       f"(use {lo:.3g} to {hi:.3g})")
 
 
-def _where(clip: Clip) -> str:
+def _where(clip: Motion) -> str:
     return clip.source if clip.source != "<string>" else clip.name
 
 
-def load_all(clips: ClipLike | Sequence[ClipLike], read: ReadOptions) -> list[Clip]:
-    """Clips as given, paths loaded with ``read``."""
+def load_all(clips: ClipLike | Sequence[ClipLike], read: ReadOptions) -> list[Motion]:
+    """Clips as given, paths loaded with ``read`` (a file of several samples gives them all)."""
     items = list(clips) if isinstance(clips, (list, tuple)) else [clips]
-    return [c if isinstance(c, Clip) else load(c, read) for c in items]
+    out: list[Motion] = []
+    for c in items:
+        found = c if isinstance(c, Motion) else load(c, read)
+        out.extend(found if isinstance(found, list) else [found])
+    return out
 
 
 def prepare(clips: ClipLike | Sequence[ClipLike], options: RenderOptions | None = None, *,

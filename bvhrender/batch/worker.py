@@ -16,13 +16,16 @@ import signal
 import time
 from multiprocessing.connection import Connection
 
-from .. import signals
+from .. import poster, signals
+from ..encode import GIF_MAX_FPS
 from ..errors import BVHRenderError
 from ..gl import Renderer
+from ..info import describe
 from ..options import ReadOptions, RenderOptions
 from ..pipeline import render
+from ..readers import Samples, load
 from .plan import Job
-from .report import RENDERED, Record, failure
+from .report import RENDERED, SKIPPED, Record, details, failure
 
 REPORT_EVERY_S = 0.1  # frames are reported at most this often: a message per frame costs more than a frame
 
@@ -60,15 +63,31 @@ class _FrameReporter:
 
 
 def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Renderer, conn: Connection) -> Record:
-    """One file to its record. Nothing is removed first: the sink replaces the output only once
-    the new one is complete, so a failed re-render leaves the old output as it was."""
+    """One file to its record (with what ``info`` says of it), and its poster when the job has
+    one; for a job that only ``describes`` (its output is up to date), the details and poster
+    alone. Nothing is removed first: the sink replaces the output only once the new one is
+    complete, so a failed re-render leaves the old output as it was."""
     started = time.perf_counter()
     try:
+        clip = load(job.input, read)
         options = options if job.audio is None else options.replace(audio=job.audio)
-        stats = render(job.input, job.output, options, read=read, renderer=renderer, progress=_FrameReporter(conn))
+        several = isinstance(clip, Samples)  # rendered as ``render`` renders them, an output each: none to describe
+        stats = None if job.describes else render(job.input if several else clip, job.output, options, read=read,
+                                                 renderer=renderer, progress=_FrameReporter(conn))
+        about = {} if several else details(describe(clip))
+        made = None if several else job.poster
+        if made is not None:
+            poster.write(made, clip, options, renderer, GIF_MAX_FPS if job.output.endswith(".gif") else None)
     except Exception as e:  # one bad file never stops the rest
+        if job.describes:  # its output stands: still skipped, saying why its details are missing
+            error = failure(job.input, job.output, e).error
+            return Record(job.input, job.output, SKIPPED, f"{error} (no details for the gallery)")
         return failure(job.input, job.output, e, time.perf_counter() - started)
-    return Record(job.input, job.output, RENDERED, None, stats.frames, round(time.perf_counter() - started, 3))
+    seconds = round(time.perf_counter() - started, 3)
+    if stats is None:
+        return Record(job.input, job.output, SKIPPED, None, 0, seconds, **about, poster=made)
+    return Record(job.input, job.output, RENDERED, None, stats.frames, seconds, **about, camera=stats.camera,
+                  poster=made)
 
 
 def serve(conn: Connection, options: RenderOptions, read: ReadOptions, device: int | None) -> None:

@@ -12,7 +12,7 @@ import click
 
 from ..options import ReadOptions, RenderOptions
 from . import cli, params
-from .common import OFFSET, PICTURE, READ, SOUND, VIDEO, explicit_fields, shared
+from .common import OFFSET, PICTURE, QUIET, READ, SOUND, VIDEO, explicit_fields, shared
 
 
 def _progress(quiet: bool, unit: str = "frames", label: str = ""):
@@ -35,8 +35,10 @@ def _progress(quiet: bool, unit: str = "frames", label: str = ""):
 @shared(PICTURE, VIDEO, SOUND, READ)
 def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, read: ReadOptions, quiet: bool,
                    device: int | None) -> None:
-    """Render CLIPS (one or more .bvh files) to OUTPUT; the default command, so
-    ``bvhrender clip.bvh -o clip.mp4`` needs no ``render``."""
+    """Render CLIPS (.bvh files, or .npy/.npz joint arrays) to OUTPUT; the default command, so
+    ``bvhrender clip.bvh -o clip.mp4`` needs no ``render``. A file of several samples (MDM's
+    results.npy) writes one output per sample, OUTPUT_00.mp4, OUTPUT_01.mp4, ... (or one grid
+    with --layout grid)."""
     from ..pipeline import render
 
     started = time.perf_counter()
@@ -47,8 +49,11 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
         bar.close()
     if not quiet:
         frames = f"{stats.frames} frame{'s' if stats.frames != 1 else ''}"
+        names = stats.outputs
+        wrote = names[0] if len(names) == 1 else (f"{len(names)} outputs, {', '.join(names)}" if len(names) <= 4
+                                                  else f"{len(names)} outputs, {names[0]} to {names[-1]}")
         notes = "".join(f"; {note}" for note in stats.notes)
-        click.echo(f"wrote {output}: {frames} in {time.perf_counter() - started:.2f} s{notes}", err=True)
+        click.echo(f"wrote {wrote}: {frames} in {time.perf_counter() - started:.2f} s{notes}", err=True)
 
 
 @cli.command("info")
@@ -56,12 +61,18 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
 @shared(READ, device=False, quiet=False)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object for machines.")
 def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
-    """Describe CLIP: joints, channels, frames, frame rate, bounds, up axis and units."""
-    from ..clip import load
-    from ..info import describe, format_text
+    """Describe CLIP (.bvh, .npy or .npz): joints, channels or skeleton, frames, frame rate,
+    bounds, up axis and units; every sample of a file of several."""
+    from ..info import camera_choice, describe, format_text
+    from ..readers import load
 
-    summary = describe(load(clip, read))
-    click.echo(json.dumps(summary, indent=2) if as_json else format_text(summary))
+    found = load(clip, read)
+    summaries = ([{**describe(c), **camera_choice(c)} for c in found] if isinstance(found, list)
+                 else {**describe(found), **camera_choice(found)})
+    if as_json:
+        click.echo(json.dumps(summaries, indent=2))
+    else:
+        click.echo("\n\n".join(map(format_text, summaries if isinstance(summaries, list) else [summaries])))
 
 
 @cli.command("batch")
@@ -77,13 +88,15 @@ def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
               help="Render only shard K of N (K from 0 to N-1), chosen by a hash of each relative path.")
 @click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
+@click.option("--gallery", is_flag=True,
+              help="Also a poster per clip, the run's report in OUT_DIR/.bvhrender/ and the page OUT_DIR/index.html.")
 @click.option("--audio-dir", type=click.Path(file_okay=False), default=None,
               help="Sound tracks: AUDIO_DIR/<the capture's relative path>.{wav,mp3,m4a,flac} (MP4 only); "
                    "a capture without one renders silent, with a warning.")
 @shared(PICTURE, VIDEO, [OFFSET], READ, device_all=True)
 def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None, shard: tuple[int, int] | None,
-                  skip_existing: bool, report: str | None, audio_dir: str | None, options: RenderOptions,
-                  read: ReadOptions, quiet: bool, device: int | str | None) -> None:
+                  skip_existing: bool, report: str | None, gallery: bool, audio_dir: str | None,
+                  options: RenderOptions, read: ReadOptions, quiet: bool, device: int | str | None) -> None:
     """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
     from .. import batch
     from ..progress import Bar
@@ -105,15 +118,33 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
 
     try:
         summary = batch.run(in_dir, out_dir, options, read, fmt=fmt, pattern=pattern, jobs=jobs, shard=shard,
-                            skip_existing=skip_existing, report=report, device=device, audio_dir=audio_dir,
-                            on_plan=planned,
+                            skip_existing=skip_existing, report=report, device=device, gallery=gallery,
+                            audio_dir=audio_dir, on_plan=planned,
                             on_frames=lambda n: bar.advance(frames=n), on_record=recorded)
     finally:
         bar.close()
     if not quiet:
         click.echo(summary.line(), err=True)
+        if gallery:
+            click.echo(f"wrote {os.path.join(out_dir, batch.PAGE)}", err=True)
     if summary.failed:
         sys.exit(1)
+
+
+@cli.command("gallery")
+@click.argument("folder", type=click.Path(file_okay=False, exists=True))
+@click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
+              help="The page, an .html file [default: FOLDER/index.html].")
+@click.option(*QUIET[0], **QUIET[1])
+def gallery_command(folder: str, output: str | None, quiet: bool) -> None:
+    """Write one self-contained HTML page of the clips rendered into FOLDER by ``batch --gallery``
+    (every report kept under it, merged: shards, reruns), without rendering again."""
+    from ..gallery import check_output, write_page
+
+    page = check_output(folder, output)
+    count = write_page(folder, page)
+    if not quiet:
+        click.echo(f"wrote {page}: {count} clip{'s' if count != 1 else ''}", err=True)
 
 
 @cli.command("check")
