@@ -79,3 +79,27 @@ def format_text(summary: dict[str, Any]) -> str:
         counts = ", ".join(f"{n} {how}" for how, n in by_reading.items())
         lines.append(f"positions:   {counts} ({detail}{more})")
     return "\n".join(lines)
+
+
+def contacts(clip: Clip) -> dict[str, Any]:
+    """The foot contacts and skate measures of ``info --contacts`` (``contacts.Contacts.summary``)."""
+    from . import contacts as feet
+
+    return feet.of_clip(clip).summary()
+
+
+def format_contacts(summary: dict[str, Any], fps: float) -> str:
+    """``contacts``'s dict as text: the thresholds, each foot's contact intervals, the measures."""
+    if not summary["feet"]:
+        return "contacts:    no feet found (no foot, toe or ankle joints, nor a lowest end effector per leg)"
+    units = summary["threshold_units"]
+    lines = [f"contacts:    under {summary['contact_height']:.4g} units above the floor; sliding over "
+             f"{summary['skate_speed_threshold']:.4g} units/s is skating (set in {units})"]
+    for foot in summary["feet"] + [dict(summary, foot="both")]:
+        spans = " ".join(f"{a}:{b}" for a, b in foot.get("contacts", []))
+        where = f"; frames {spans} (half-open)" if spans else ""
+        frames = foot["contact_frames"]
+        lines.append(f"  {foot['foot']}: {frames} contact frames ({frames / fps:.2f} s), "
+                     f"skate {foot['skate_speed']:.4g} units/s ({foot['skate_speed_heights']:.3g} figure heights/s), "
+                     f"{100 * foot['skating_share']:.1f}% sliding{where}")
+    return "\n".join(lines)

@@ -201,6 +201,15 @@ class RenderOptions(_Options):
     crf: int = 23
     preset: str = "veryfast"
     layout: str = "side"  # several clips: side by side or overlaid in one scene
+    # Overlays (overlays.py): any combination, in every camera and layout.
+    contacts: bool = False  # planted feet coloured and marked on the floor, sliding ones as skating
+    trail: tuple[str, ...] = ()  # each "root", "feet", "hands" or "JOINT[,JOINT...]" (names or indices)
+    trail_length: Time | str = Time(1.0, True)  # how far back a trail reaches, or "all"
+    highlight: tuple[str, ...] = ()  # joints (names or indices) drawn in highlight_color
+    highlight_frames: str | None = None  # "0:20,150:196" or "0s:1.5s": the capture's frames, half-open
+    highlight_color: str = "#f2c14e"
+    targets: str | None = None  # a .npy of points (K, 3) or (F, K, 3), NaN rows: none then
+    targets_path: bool = False  # join the targets with a line
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 - frozen
@@ -230,6 +239,65 @@ class RenderOptions(_Options):
         parse_color(self.background, "background")
         parse_color(self.color, "color")
         set_("label", _flag("label", self.label))
+        self._overlays(set_)
+
+    def _overlays(self, set_) -> None:
+        set_("contacts", _flag("contacts", self.contacts))
+        set_("targets_path", _flag("targets_path", self.targets_path))
+        set_("trail", tuple(",".join(_joint_list("trail", t)) for t in _items("trail", self.trail)))
+        set_("highlight", tuple(j for h in _items("highlight", self.highlight) for j in _joint_list("highlight", h)))
+        if self.highlight_frames is not None:
+            frame_ranges(self.highlight_frames)
+            set_("highlight_frames", self.highlight_frames.strip())
+        parse_color(self.highlight_color, "highlight_color")
+        length = self.trail_length
+        if not (isinstance(length, str) and length.strip().lower() == "all"):
+            length = Time.parse(length, "trail_length")
+            if length.amount == 0:
+                raise OptionError("trail_length", "must be longer than 0 (or 'all')")
+        set_("trail_length", "all" if isinstance(length, str) else length)
+        if self.targets is not None:
+            from .targets import check_file
+
+            set_("targets", check_file(self.targets))
+
+
+def _items(field: str, value: Any) -> tuple[str, ...]:
+    """A text or a sequence of texts (or of joint indices) as a tuple of texts."""
+    if isinstance(value, (str, numbers.Integral)) and not isinstance(value, bool):
+        value = (value,)
+    if not isinstance(value, (tuple, list)) or not all(
+            isinstance(v, (str, numbers.Integral)) and not isinstance(v, bool) for v in value):
+        raise OptionError(field, f"expected joint names or indices, got {value!r}")
+    return tuple(str(v) for v in value)
+
+
+def _joint_list(field: str, text: str) -> tuple[str, ...]:
+    """Comma-separated joint names or indices, tidied; ``OptionError`` for an empty one."""
+    parts = tuple(p.strip() for p in text.split(","))
+    if not all(parts):
+        raise OptionError(field, f"{text!r}: expected joint names or indices separated by commas")
+    return parts
+
+
+def frame_ranges(text: str | None) -> tuple[tuple[Time, Time], ...]:
+    """``"0:20,150:196"`` (frames) or ``"0s:1.5s"`` (seconds): half-open ranges of a capture,
+    each start before its end where both are in the same unit."""
+    if text is None:
+        return ()
+    if not isinstance(text, str):
+        raise OptionError("highlight_frames", f"expected ranges such as '0:20,150:196', got {text!r}")
+    out = []
+    for part in text.split(","):
+        ends = part.split(":")
+        if len(ends) != 2 or not all(e.strip() for e in ends):
+            raise OptionError("highlight_frames", f"{part.strip()!r} is not a range START:END "
+                                                  "(frames 0:20, or seconds 0s:1.5s)")
+        start, end = (Time.parse(e, "highlight_frames") for e in ends)
+        if start.in_seconds == end.in_seconds and end.amount <= start.amount:
+            raise OptionError("highlight_frames", f"{part.strip()!r} ends before it starts")
+        out.append((start, end))
+    return tuple(out)
 
 
 @dataclass(frozen=True)

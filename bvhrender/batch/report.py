@@ -22,6 +22,8 @@ class Record:
     error: str | None = None
     frames: int = 0
     seconds: float = 0.0
+    contacts: dict | None = None  # with --contacts: the foot-skating measures (contacts.Contacts.summary); only
+    # then in the report
 
 
 def failure(input: str, output: str | None, error: BaseException | str, seconds: float = 0.0) -> Record:
@@ -78,5 +80,5 @@ def write_report(path: str | os.PathLike, records: list[Record], summary: Summar
     """``{"summary": {...}, "files": [record, ...]}``, atomically: a reader sees the old report or
     the new one, and a full disk is an ``OutputError`` naming the report, with no temporary left."""
     doc = {"summary": {**asdict(summary), "frames_per_second": round(summary.fps, 3)},
-           "files": [asdict(r) for r in records]}
+           "files": [{k: v for k, v in asdict(r).items() if v is not None or k != "contacts"} for r in records]}
     files.write_json(path, doc)

@@ -16,7 +16,8 @@ import signal
 import time
 from multiprocessing.connection import Connection
 
-from .. import signals
+from .. import contacts, signals
+from ..clip import load
 from ..errors import BVHRenderError
 from ..gl import Renderer
 from ..options import ReadOptions, RenderOptions
@@ -64,10 +65,13 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
     the new one is complete, so a failed re-render leaves the old output as it was."""
     started = time.perf_counter()
     try:
-        stats = render(job.input, job.output, options, read=read, renderer=renderer, progress=_FrameReporter(conn))
+        clip = load(job.input, read)
+        measures = contacts.of_clip(clip.select(options.start, options.end)).summary() if options.contacts else None
+        stats = render(clip, job.output, options, renderer=renderer, progress=_FrameReporter(conn))
     except Exception as e:  # one bad file never stops the rest
         return failure(job.input, job.output, e, time.perf_counter() - started)
-    return Record(job.input, job.output, RENDERED, None, stats.frames, round(time.perf_counter() - started, 3))
+    return Record(job.input, job.output, RENDERED, None, stats.frames, round(time.perf_counter() - started, 3),
+                  measures)
 
 
 def serve(conn: Connection, options: RenderOptions, read: ReadOptions, device: int | None) -> None:

@@ -54,13 +54,19 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
 @click.argument("clip", type=click.Path(dir_okay=False))
 @shared(READ, device=False, quiet=False)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object for machines.")
-def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
+@click.option("--contacts", "with_contacts", is_flag=True,
+              help="Also each foot's contact intervals and the foot-skating measures.")
+def info_command(clip: str, read: ReadOptions, as_json: bool, with_contacts: bool) -> None:
     """Describe CLIP: joints, channels, frames, frame rate, bounds, up axis and units."""
     from ..clip import load
-    from ..info import describe, format_text
+    from ..info import contacts, describe, format_contacts, format_text
 
-    summary = describe(load(clip, read))
-    click.echo(json.dumps(summary, indent=2) if as_json else format_text(summary))
+    loaded = load(clip, read)
+    summary = describe(loaded)
+    if with_contacts:
+        summary["contacts"] = contacts(loaded)
+    text = format_text(summary) + ("\n" + format_contacts(summary["contacts"], loaded.fps) if with_contacts else "")
+    click.echo(json.dumps(summary, indent=2) if as_json else text)
 
 
 @cli.command("batch")

@@ -49,6 +49,12 @@ PICTURE: list[Spec] = [
     (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,
                        help="Multisampling on top of the built-in anti-aliasing (slow on CPUs).")),
 ]
+OVERLAYS: list[Spec] = [
+    (("--contacts",), dict(is_flag=True, default=False,
+                           help="Planted feet coloured and marked on the floor, sliding ones as skating "
+                                "(batch --report: the foot-skating measures too).")),
+]
+PICTURE += OVERLAYS
 VIDEO: list[Spec] = [
     (("--crf",), dict(type=click.IntRange(0, 51), default=_DEFAULTS.crf, show_default=True,
                       help="H.264 quality: lower is better and larger.")),

@@ -1,0 +1,56 @@
+"""Target points from a ``.npy`` file: (K, 3) fixed points, or (F, K, 3) per frame of the capture
+with NaN rows meaning "no target then", in the clip's file units and axes.
+
+Read with ``allow_pickle=False``: a file is data, never code. The shape is judged on its own
+(``check_file``, a usage error before any work); whether F fits the clip, once the clip is read
+(``load``, that file's error).
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .errors import OptionError, RenderError
+
+
+def _read(path: str | os.PathLike, field: str = "targets", mmap: bool = False) -> np.ndarray:
+    try:
+        array = np.load(path, mmap_mode="r" if mmap else None, allow_pickle=False)
+    except FileNotFoundError:
+        raise OptionError(field, f"{os.fspath(path)!r}: no such file") from None
+    except (OSError, ValueError) as e:
+        raise OptionError(field, f"{os.fspath(path)!r} is not a NumPy array file (.npy): "
+                                 f"{' '.join(str(e).split())}") from None
+    if not isinstance(array, np.ndarray):  # an .npz archive
+        raise OptionError(field, f"{os.fspath(path)!r} is an .npz archive; save one array with np.save")
+    return array
+
+
+def check_shape(array: np.ndarray, where: str, field: str = "targets") -> None:
+    """``OptionError`` unless ``array`` is (K, 3) or (F, K, 3) of real numbers."""
+    if array.ndim not in (2, 3) or array.shape[-1] != 3 or 0 in array.shape:
+        raise OptionError(field, f"{where}: expected points (K, 3) or per frame (F, K, 3), got shape {array.shape}")
+    if not (np.issubdtype(array.dtype, np.floating) or np.issubdtype(array.dtype, np.integer)):
+        raise OptionError(field, f"{where}: expected numbers, got {array.dtype} values")
+
+
+def check_file(path: str | os.PathLike) -> str:
+    """The path as text, once its array's shape and type are checked (the data is not read)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise OptionError("targets", f"expected a .npy file path, got {type(path).__name__}")
+    check_shape(_read(path, mmap=True), repr(os.fspath(path)))
+    return os.fspath(path)
+
+
+def load(path: str | os.PathLike, frames: int, where: str) -> np.ndarray:
+    """Targets (F, K, 3) or (1, K, 3) (the same for every frame) as float64; a per-frame array
+    whose F is not the clip's ``frames`` is a ``RenderError`` naming the clip ``where``."""
+    array = _read(path)
+    check_shape(array, repr(os.fspath(path)))
+    if array.ndim == 2:
+        return np.asarray(array, np.float64)[None]
+    if len(array) != frames:
+        raise RenderError(f"{where}: the targets in {os.fspath(path)} have {len(array)} frames, the clip {frames}")
+    return np.asarray(array, np.float64)
