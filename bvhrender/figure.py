@@ -4,7 +4,9 @@ Every drawn thing is a capsule from point ``a`` to point ``b`` with a radius (a 
 capsule with ``a == b``), so one instanced draw covers a whole figure and back-to-front order
 holds between joints and bones alike. One instance row is ``frame.ROW`` float32s::
 
-    a.xyz, radius,  b.xyz, depth bias,  r, g, b, 1
+    a.xyz, radius,  b.xyz, depth bias,  r, g, b, alpha
+
+(alpha 1 for the figure; overlays fade with less, cast no shadow under 1 and are not drawn at 0)
 
 Radii scale with the figure (``figure_size``), so file units never matter, and shrink where
 points crowd (fingers, face rigs) so neighbouring balls and bones never swell into one blob.

@@ -13,7 +13,7 @@ import numpy as np
 
 from .camera import Camera
 
-ROW = 12  # float32s per capsule instance: a.xyz, radius, b.xyz, depth bias, r, g, b, 1
+ROW = 12  # float32s per capsule instance: a.xyz, radius, b.xyz, depth bias, r, g, b, alpha
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from . import camera, figure, timeline
+from . import camera, figure, overlays, timeline
 from .clip import Clip, load
 from .errors import OptionError, RenderError
 from .frame import Frame, Stage, Tile
@@ -101,6 +101,7 @@ class Scene:
         side = figure.sides(self.clips[0].names, self.clips[0].parents)
         front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
         self.views = self._layout(boxes, roots, sizes, front)
+        self._overlays = overlays.Overlays(self) if overlays.wanted(o) else None
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
                               [(v.viewport, v.clips) for v in self.views], o.width, o.height,
                               overlay=self.overlay, stamped=o.label, length=self.length)
@@ -213,6 +214,8 @@ class Scene:
         for s in range(0, len(order), CHUNK):
             chunk = order[s : s + CHUNK]
             rows = [figure.instances(f, self.positions(i, chunk)) for i, f in enumerate(self.figures)]
+            if self._overlays is not None:
+                rows = self._overlays.add(chunk, rows)
             per_view = []
             for v in self.views:
                 track = v.rig.track
@@ -224,7 +227,8 @@ class Scene:
                 for v, (view_rows, shift) in zip(self.views, per_view):
                     cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
                     centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
-                    tiles.append(Tile(v.viewport, cam, view_rows[j], tuple(centre), v.fade, v.stage))
+                    shown = view_rows[j] if self._overlays is None else overlays.visible(view_rows[j])
+                    tiles.append(Tile(v.viewport, cam, shown, tuple(centre), v.fade, v.stage))
                 yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
 
     def frame(self, index: int) -> Frame:

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import json
 
-from bvhrender import batch
+import numpy as np
+
+import bvhrender
+from bvhrender import batch, overlays
 from bvhrender.options import RenderOptions
 
 from conftest import WALK
@@ -26,3 +29,47 @@ def test_batch_report_has_the_skate_measures_with_contacts(tmp_path):
             assert all(b <= 10 for f in record["contacts"]["feet"] for _, b in f["contacts"])  # the rendered span
         else:
             assert "contacts" not in record
+
+
+def slid(clip: bvhrender.Clip, per_frame: float) -> bvhrender.Clip:
+    """``clip`` with its root pushed ``per_frame`` file units along X every frame: planted feet skate."""
+    frames = clip.frames.copy()
+    frames[:, clip.skeleton.channels[0].index("Xposition")] += per_frame * np.arange(len(frames))
+    return bvhrender.Clip(clip.skeleton, frames, clip.frame_time, source=clip.source)
+
+
+def hue_pixels(image: np.ndarray) -> dict[str, int]:
+    """How many pixels are planted green and how many skating red (by channel ratios, whatever
+    the shading)."""
+    r, g, b = (image[:, :, c].astype(float) + 1 for c in range(3))
+    return {"green": int(((g > 2 * r) & (g > 1.5 * b) & (g > 60)).sum()),
+            "red": int(((r > 2.4 * g) & (r > 2.4 * b) & (r > 60)).sum())}
+
+
+def test_contacts_colour_planted_feet_green_and_sliding_ones_red(walk):
+    # frame 30: the left foot planted, the right one mid-swing (see test_contacts)
+    plain, planted, moved = (next(bvhrender.frames(c, indices=[30], width=320, height=240, camera="follow",
+                                                   contacts=on))
+                             for c, on in ((walk, False), (walk, True), (slid(walk, 5.0), True)))
+    assert hue_pixels(plain) == {"green": 0, "red": 0}
+    assert hue_pixels(planted)["green"] > 40 and hue_pixels(planted)["red"] == 0
+    assert hue_pixels(moved)["red"] > 40 and hue_pixels(moved)["green"] == 0
+    # only the foot and its floor mark change: the rest of the frame is the plain render's
+    changed = np.abs(planted.astype(int) - plain).max(axis=2) > 8
+    ys, xs = np.nonzero(changed)
+    assert 0 < len(ys) < 0.01 * changed.size and ys.min() > 0.6 * changed.shape[0]
+
+
+def test_only_the_planted_foot_is_coloured_and_marked(walk):
+    scene = bvhrender.prepare(walk, width=160, height=120, contacts=True)
+    pos = scene.positions(0, [18, 30])
+    left, right = (walk.names.index(n) for n in ("LeftFoot", "RightFoot"))
+    for j, (planted, swinging) in enumerate(((right, left), (left, right))):  # frame 18, then 30
+        rows = scene.frame([18, 30][j]).tiles[0].rows
+        green = rows[np.all(np.isclose(rows[:, 8:11], overlays.PLANTED), axis=1)]
+        bones, marks = green[green[:, 11] == 1], green[green[:, 11] < 1]
+        assert len(bones) and np.isclose(bones[:, 0:3], pos[j, planted], atol=1e-3).all(axis=1).any()
+        assert not np.isclose(green[:, 0:3], pos[j, swinging], atol=1e-3).all(axis=1).any()
+        assert len(marks) == 1  # one mark, on the floor under the planted heel
+        assert np.linalg.norm((marks[0, 0:3] - pos[j, planted]) * [1, 0, 1]) < 0.02 * scene.views[0].stage.size
+        assert marks[0, 1] < pos[j, planted, 1] and abs(marks[0, 1] - scene.views[0].stage.ground) < 1

@@ -196,7 +196,7 @@ class Passes:
             self._instances = self.ctx.buffer(reserve=self._capacity * ROW * 4, dynamic=True)
             self._instance_vaos = {
                 "shadow": self.ctx.vertex_array(self.programs["shadow"],
-                                                [(self._instances, "4f 4f 16x/i", "in_a", "in_b")]),
+                                                [(self._instances, "4f 4f 12x 1f/i", "in_a", "in_b", "in_alpha")]),
                 "impostor": self.ctx.vertex_array(self.programs["impostor"],
                                                   [(self._instances, "4f 4f 4f/i", "in_a", "in_b", "in_color")]),
             }

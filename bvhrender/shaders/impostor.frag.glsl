@@ -13,6 +13,7 @@ flat in vec3 v_b;
 flat in float v_r;
 flat in float v_bias;
 flat in vec3 v_color;
+flat in float v_alpha;         // overlays fade; the figure is opaque (1)
 out vec4 f_color;
 
 // Nearest hit of the ray t * rd with the capsule, or -1.
@@ -77,7 +78,7 @@ void main() {
     vec3 col = v_color * (0.22 + 0.18 * hemi + 0.68 * diffuse) + 0.12 * spec;
     float haze = smoothstep(u_fog.x, u_fog.y, -p.z) * 0.35;  // far parts recede
     col = mix(col, u_bg, haze);
-    f_color = vec4(col, coverage);
+    f_color = vec4(col, coverage * v_alpha);
 
     float z = p.z + v_bias;
     float ndc_z = (u_depth.x * z + u_depth.y) / -z;

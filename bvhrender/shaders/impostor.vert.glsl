@@ -9,12 +9,13 @@ uniform float u_near;
 uniform float u_min_px;      // no capsule is drawn thinner than this radius in pixels
 in vec4 in_a;                // a.xyz, radius
 in vec4 in_b;                // b.xyz, depth bias
-in vec4 in_color;
+in vec4 in_color;             // rgb, alpha (0: not drawn)
 flat out vec3 v_a;
 flat out vec3 v_b;
 flat out float v_r;
 flat out float v_bias;
 flat out vec3 v_color;
+flat out float v_alpha;
 
 vec2 to_pixels(vec3 p) {
     vec2 ndc = vec2(u_proj.x * p.x, u_proj.y * p.y) / -p.z;
@@ -31,8 +32,9 @@ void main() {
     v_r = r;
     v_bias = in_b.w;
     v_color = in_color.rgb;
+    v_alpha = in_color.a;
     float za = -a.z - r, zb = -b.z - r;                      // nearest depth of each end
-    if (min(za, zb) < u_near) {                              // crosses the near plane: skip
+    if (min(za, zb) < u_near || in_color.a <= 0.0) {         // crosses the near plane, or hidden: skip
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }

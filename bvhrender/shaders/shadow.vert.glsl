@@ -7,6 +7,7 @@ uniform float u_ground;
 uniform int u_balls;         // 0: balls (a == b) cast none, the bones' shadows cover them
 in vec4 in_a;                // a.xyz, radius
 in vec4 in_b;                // b.xyz, depth bias (unused here)
+in float in_alpha;           // under 1: a translucent overlay, which casts none
 out vec3 v_p;
 flat out vec3 v_a;
 flat out vec3 v_b;
@@ -22,7 +23,7 @@ void main() {
     vec3 b = in_b.xyz - (dot(in_b.xyz, u_up) - u_ground) * u_up;
     float r = in_a.w;
     bool ball = in_a.xyz == in_b.xyz;
-    if (min(ha, hb) >= u_shadow.x * u_size || (ball && u_balls == 0)) {  // casts nothing worth drawing
+    if (min(ha, hb) >= u_shadow.x * u_size || (ball && u_balls == 0) || in_alpha < 1.0) {  // casts none worth drawing
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }
