@@ -15,16 +15,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import contacts
+from . import contacts, figure
+from .errors import RenderError
 from .frame import ROW
 from .options import RenderOptions
 
 PLANTED = (0.30, 0.85, 0.45)  # a foot planted on the floor, and its mark there
 SKATING = (0.95, 0.28, 0.25)  # a foot in contact but sliding
 MARK_ALPHA = 0.8
+TRAIL_ALPHA = 0.85  # the newest part of a trail; older parts fade to nothing
+TRAIL_ALL_FLOOR = 0.3  # with --trail-length all, the oldest part keeps this share of it
+SEGMENTS = 64  # capsules per trail on a frame, at most: a long trail samples every few frames
 # Sizes as fractions of the figure size.
 MARK_RADIUS = 0.011
+TRAIL_RADIUS = 0.005
+FLOOR_TRAIL_RADIUS = 0.007
 LIFT = 0.002  # floor marks and the root's trail sit this far over the floor
+_HAND_WORDS = ("hand", "wrist")
 
 
 def wanted(o: RenderOptions) -> bool:
@@ -40,6 +47,40 @@ def row_block(count: int, frames: int) -> np.ndarray:
 def on_floor(p: np.ndarray, up: np.ndarray, height: float) -> np.ndarray:
     """Points moved along ``up`` to ``height``."""
     return p - (p @ up - height)[..., None] * up
+
+
+def root_of(parents) -> int:
+    return int(np.flatnonzero(np.asarray(parents) < 0)[0])
+
+
+def joints(clip, spec: str, flag: str) -> list[int]:
+    """Point indices from comma-separated names or indices; ``RenderError`` naming the clip for
+    one this skeleton lacks."""
+    names = list(clip.names)
+    out = []
+    for item in spec.split(","):
+        if item in names:
+            out.append(names.index(item))
+        elif item.isdigit() and int(item) < len(names):
+            out.append(int(item))
+        else:
+            what = f"no point {item}: it has {len(names)}" if item.isdigit() else f"no joint named {item!r}"
+            raise RenderError(f"{where(clip)}: {flag}: {what}")
+    return out
+
+
+def where(clip) -> str:
+    return clip.source if clip.source != "<string>" else clip.name
+
+
+@dataclass
+class _Trail:
+    """One clip's trails: the points followed, where each is drawn (on the floor or in 3-D),
+    their colours and positions at every output frame."""
+
+    floor: np.ndarray  # (P,) bool
+    colors: np.ndarray  # (P, 3)
+    track: np.ndarray  # (F, P, 3), floor ones already on the floor
 
 
 @dataclass
@@ -64,6 +105,9 @@ class Overlays:
         self.grounds = [next(v.stage.ground for v in scene.views if i in v.clips) for i in range(len(scene.clips))]
         self.sizes = [max(v.stage.size for v in scene.views if i in v.clips) for i in range(len(scene.clips))]
         self.feet = [self._feet(i) if o.contacts else None for i in range(len(scene.clips))]
+        self.trails = [self._trails(i) if o.trail else None for i in range(len(scene.clips))]
+        length = o.trail_length
+        self.trail_frames = scene.length if length == "all" else max(1, round(length.frames(1.0 / scene.fps)))
 
     # -- made once -----------------------------------------------------------------------------
     def _track(self, i: int, points: list[int]) -> np.ndarray:
@@ -74,19 +118,65 @@ class Overlays:
             out[s : s + 4096] = self.scene.positions(i, np.arange(s, min(s + 4096, n)))[:, points]
         return out
 
-    def _feet(self, i: int) -> _Feet | None:
-        scene, clip = self.scene, self.scene.clips[i]
-        fig = scene.figures[i]
-        sample = scene.positions(i, np.unique(np.linspace(0, scene.length - 1, min(scene.length, 64)).astype(int)))
+    def _sample(self, i: int) -> np.ndarray:
+        n = self.scene.length
+        return self.scene.positions(i, np.unique(np.linspace(0, n - 1, min(n, 64)).astype(int)))
+
+    def _feet_and_toes(self, i: int, sample: np.ndarray) -> tuple[tuple[contacts.Foot, ...], list[int]]:
+        """The clip's feet, and each one's toe: its point farthest from its top (the heel)."""
+        clip = self.scene.clips[i]
         feet = contacts.find_feet(clip.names, clip.parents, sample, self.up)
+        return feet, [f.points[int(np.argmax(np.linalg.norm(sample[0, list(f.points)] - sample[0, f.points[0]],
+                                                            axis=1)))] for f in feet]
+
+    def _hands(self, i: int, sample: np.ndarray) -> list[int]:
+        """The first point named like a hand or wrist on each side; else each side's highest leaf."""
+        clip = self.scene.clips[i]
+        side = figure.sides(list(clip.names), np.asarray(clip.parents))
+        named = np.array([any(w in n.rsplit(":", 1)[-1].lower() for w in _HAND_WORDS) for n in clip.names], bool)
+        leaves = np.setdiff1d(np.arange(len(side)), np.asarray(clip.parents))
+        out = []
+        for s in (figure.LEFT, figure.RIGHT):
+            pts = np.flatnonzero(named & (side == s))
+            if not len(pts):
+                pts = leaves[side[leaves] == s]
+                pts = pts[np.argsort(-np.median(sample[:, pts] @ self.up, axis=0))]
+            out += [int(pts[0])] if len(pts) else []
+        return out
+
+    def _trails(self, i: int) -> _Trail:
+        clip, o = self.scene.clips[i], self.scene.options
+        sample = self._sample(i)
+        points: list[int] = []
+        for spec in o.trail:
+            if spec == "root":
+                found = [root_of(clip.parents)]
+            elif spec == "feet":
+                found = self._feet_and_toes(i, sample)[1]
+            elif spec == "hands":
+                found = self._hands(i, sample)
+            else:
+                found = joints(clip, spec, "--trail")
+            if not found:
+                raise RenderError(f"{where(clip)}: --trail {spec}: this skeleton has none that its names show")
+            points += [p for p in found if p not in points]
+        floor = np.array([p == root_of(clip.parents) and "root" in o.trail for p in points])
+        side = figure.sides(list(clip.names), np.asarray(clip.parents))
+        tints = figure.tints(self.scene.colors[i])
+        colors = np.array([tints[int(side[p])] for p in points])
+        track = self._track(i, points)
+        track[:, floor] = on_floor(track[:, floor], self.up, self.grounds[i] + LIFT * self.sizes[i])
+        return _Trail(floor, colors, track)
+
+    def _feet(self, i: int) -> _Feet | None:
+        scene = self.scene
+        fig = scene.figures[i]
+        feet, toes = self._feet_and_toes(i, self._sample(i))
         if not feet:
             return None
-        # The heel is the foot's top point; the toe its point farthest from it.
-        toes = [f.points[int(np.argmax(np.linalg.norm(sample[0, list(f.points)] - sample[0, f.points[0]], axis=1)))]
-                for f in feet]
         track = self._track(i, [f.points[0] for f in feet] + toes)
         k = len(feet)
-        found = contacts.detect(track[:, :k], feet, self.up, scene.fps, clip.figure_height())
+        found = contacts.detect(track[:, :k], feet, self.up, scene.fps, scene.clips[i].figure_height())
         planted = found.planted
         f = np.arange(len(planted))[:, None]
         begins = planted & ~np.concatenate([np.zeros_like(planted[:1]), planted[:-1]])
@@ -107,6 +197,8 @@ class Overlays:
             feet = self.feet[i]
             if feet is not None:
                 extra.append(self._contacts(feet, chunk, fig_rows, self.sizes[i]))
+            if self.trails[i] is not None:
+                extra.append(self._trail(self.trails[i], chunk, self.sizes[i]))
             out.append(np.concatenate([fig_rows, *extra], axis=1) if extra else fig_rows)
         return out
 
@@ -123,6 +215,29 @@ class Overlays:
         marks[:, :, 8:11] = PLANTED
         marks[:, :, 11] = np.where(planted, MARK_ALPHA, 0.0)
         return marks
+
+
+    def _trail(self, trail: _Trail, chunk: np.ndarray, size: float) -> np.ndarray:
+        """(C, S x P, ROW): each frame's trails as up to ``SEGMENTS`` capsules per point, joining
+        positions at whole multiples of a stride (so they stay put as the frames go by) and the
+        current one, fading with age."""
+        span = self.trail_frames
+        stride = -(-span // SEGMENTS)
+        count = -(-span // stride) + 1
+        older = (chunk // stride * stride)[:, None] - stride * np.arange(count)  # (C, S), newest first
+        newer = np.concatenate([chunk[:, None], older[:, :-1]], axis=1)
+        fade = np.clip(1 - (chunk[:, None] - (older + newer) / 2) / span, 0, 1)
+        if self.scene.options.trail_length == "all":
+            fade = TRAIL_ALL_FLOOR + (1 - TRAIL_ALL_FLOOR) * fade
+        alpha = np.where((older >= 0) & (newer > older), TRAIL_ALPHA * fade, 0.0)
+        p = len(trail.floor)
+        rows = row_block(count * p, len(chunk)).reshape(len(chunk), count, p, ROW)
+        rows[..., 0:3] = trail.track[np.maximum(older, 0)]
+        rows[..., 3] = np.where(trail.floor, FLOOR_TRAIL_RADIUS, TRAIL_RADIUS) * size
+        rows[..., 4:7] = trail.track[newer]
+        rows[..., 8:11] = trail.colors
+        rows[..., 11] = alpha[:, :, None]
+        return rows.reshape(len(chunk), count * p, ROW)
 
 
 def visible(rows: np.ndarray) -> np.ndarray:

@@ -5,12 +5,13 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 import bvhrender
 from bvhrender import batch, overlays
 from bvhrender.options import RenderOptions
 
-from conftest import WALK
+from conftest import WALK, assert_one_line_error, run_bvhrender
 
 SMALL = RenderOptions(width=96, height=72)
 
@@ -73,3 +74,65 @@ def test_only_the_planted_foot_is_coloured_and_marked(walk):
         assert len(marks) == 1  # one mark, on the floor under the planted heel
         assert np.linalg.norm((marks[0, 0:3] - pos[j, planted]) * [1, 0, 1]) < 0.02 * scene.views[0].stage.size
         assert marks[0, 1] < pos[j, planted, 1] and abs(marks[0, 1] - scene.views[0].stage.ground) < 1
+
+
+def trail_rows(scene: bvhrender.Scene, k: int) -> np.ndarray:
+    rows = scene.frame(k).tiles[0].rows
+    return rows[rows[:, 11] < 1]
+
+
+def test_trails_fade_with_age_and_reach_back_as_long_as_asked(walk):
+    scene = bvhrender.prepare(walk, width=160, height=120, trail=["root"], trail_length="12")
+    ground, size = scene.views[0].stage.ground, scene.views[0].stage.size
+    root = scene.positions(0, np.arange(len(walk)))[:, 0]
+    assert len(trail_rows(scene, 0)) == 0  # nothing behind the first frame
+    assert len(trail_rows(scene, 5)) == 5  # one capsule per frame so far
+    rows = trail_rows(scene, 60)
+    assert len(rows) == 12  # a 12-frame trail: 12 capsules, the oldest faded to almost nothing
+    assert np.allclose(rows[:, 1], ground + overlays.LIFT * size, atol=1e-4)  # on the floor
+    # each capsule joins two consecutive root positions of the last 12 frames, older ones fainter
+    dist = np.linalg.norm(rows[:, None, [0, 2]] - root[None, :, [0, 2]], axis=2)
+    older = dist.argmin(axis=1)
+    assert np.allclose(dist.min(axis=1), 0, atol=1e-3)
+    assert sorted(older) == list(range(48, 60))
+    by_age = rows[np.argsort(older), 11]
+    assert (np.diff(by_age) > 0).all()
+    assert by_age.max() <= overlays.TRAIL_ALPHA and by_age.min() < 0.1
+
+
+def test_long_trails_sample_every_few_frames_and_all_keeps_the_whole_path(walk):
+    scene = bvhrender.prepare(walk, width=160, height=120, trail=["feet", "LeftHand"], trail_length="all")
+    rows = trail_rows(scene, 100)
+    assert len(rows) <= 3 * overlays.SEGMENTS  # three points, each at most SEGMENTS capsules
+    assert len(rows) >= 3 * 45 and rows[:, 11].min() >= overlays.TRAIL_ALL_FLOOR * overlays.TRAIL_ALPHA - 0.02
+    assert not np.isclose(rows[:, 1], scene.views[0].stage.ground, atol=0.5).all()  # in 3-D
+
+
+def test_a_trail_changes_pixels_behind_the_figure_only(walk):
+    plain, trailed = (next(bvhrender.frames(walk, indices=[60], width=320, height=240, camera="follow", trail=t))
+                      for t in ((), ("root", "feet")))
+    changed = np.abs(trailed.astype(int) - plain).max(axis=2) > 12
+    assert 50 < changed.sum() < 0.05 * changed.size
+
+
+USAGE_ERRORS = [  # (flags, the flag named): judged before the file is read, exit 2
+    (["--trail", "a,,b"], "--trail"), (["--trail-length", "0"], "--trail-length"),
+    (["--trail-length", "soon"], "--trail-length"),
+]
+FILE_ERRORS = [  # (flags, a fragment): this skeleton's problem, exit 1 naming the file
+    (["--trail", "Nope"], "no joint named 'Nope'"), (["--trail", "99"], "no point 99"),
+]
+
+
+@pytest.mark.parametrize("flags,flag", USAGE_ERRORS, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
+def test_a_bad_overlay_value_is_a_usage_error_before_any_work(tmp_path, flags, flag):
+    out = tmp_path / "out.mp4"
+    assert_one_line_error(run_bvhrender(WALK, "-o", out, "--size", "96x72", *flags), flag, status=2)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("flags,fragment", FILE_ERRORS, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
+def test_an_overlay_this_file_cannot_take_is_its_error(tmp_path, flags, fragment):
+    out = tmp_path / "out.mp4"
+    assert_one_line_error(run_bvhrender(WALK, "-o", out, "--size", "96x72", *flags), str(WALK), fragment)
+    assert list(tmp_path.iterdir()) == []

@@ -53,6 +53,10 @@ OVERLAYS: list[Spec] = [
     (("--contacts",), dict(is_flag=True, default=False,
                            help="Planted feet coloured and marked on the floor, sliding ones as skating "
                                 "(batch --report: the foot-skating measures too).")),
+    (("--trail",), dict(multiple=True, metavar="root|feet|hands|JOINT[,JOINT...]",
+                        help="A fading path of past positions: the root's on the floor, others in 3-D; repeatable.")),
+    (("--trail-length",), dict(type=params.SPAN, default="1s", show_default=True,
+                               help="How far back trails reach: frames (30), seconds (1s) or all.")),
 ]
 PICTURE += OVERLAYS
 VIDEO: list[Spec] = [

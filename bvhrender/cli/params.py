@@ -47,6 +47,20 @@ class TimeType(_LibraryType):
         return Time.parse(text)
 
 
+class SpanType(_LibraryType):
+    """A time (``30`` frames, ``1s``) or ``all``."""
+
+    name = "time|all"
+
+    def parse(self, text: str) -> Time | str:
+        if text.strip().lower() == "all":
+            return "all"
+        length = Time.parse(text, "trail_length")
+        if length.amount == 0:
+            raise OptionError("trail_length", "must be longer than 0 (or 'all')")
+        return length
+
+
 class SizeType(_LibraryType):
     """``WIDTHxHEIGHT`` in pixels."""
 
@@ -136,6 +150,7 @@ class DeviceType(_LibraryType):
 
 
 TIME = TimeType()
+SPAN = SpanType()
 SIZE = SizeType()
 COLOR = ColorType()
 FRAME_LIST = FrameListType()
