@@ -18,7 +18,7 @@ import numpy as np
 from . import contacts, figure
 from .errors import RenderError
 from .frame import ROW
-from .options import RenderOptions
+from .options import RenderOptions, frame_ranges, parse_color
 
 PLANTED = (0.30, 0.85, 0.45)  # a foot planted on the floor, and its mark there
 SKATING = (0.95, 0.28, 0.25)  # a foot in contact but sliding
@@ -84,6 +84,31 @@ class _Trail:
 
 
 @dataclass
+class _Highlight:
+    """One clip's highlights: the figure rows of the highlighted joints, the frames (output
+    frames, (F,) bool) on which the whole figure takes the highlight colour, and the colours."""
+
+    rows: np.ndarray  # (M,) bool
+    frames: np.ndarray | None  # (F,) bool
+    color: tuple[float, float, float]
+    tinted: np.ndarray  # (M, 3): each figure row in the highlight colour's tint for its side
+
+
+def capture_frame_ranges(clip, text: str | None) -> list[tuple[int, int]]:
+    """``--highlight-frames`` as half-open capture frame ranges of ``clip``; ``RenderError``
+    naming it for a range past its end."""
+    out = []
+    for start, end in frame_ranges(text):
+        a, b = start.first_frame(clip.frame_time), end.first_frame(clip.frame_time)
+        if b > len(clip) or a >= b:
+            raise RenderError(f"{where(clip)}: --highlight-frames: {start}:{end} "
+                              + (f"is past its end ({len(clip)} frames, {clip.duration:.3f} s)" if b > len(clip)
+                                 else "holds no frame"))
+        out.append((a, b))
+    return out
+
+
+@dataclass
 class _Feet:
     """One clip's feet as drawn: which figure rows each colours, the states per output frame,
     and each frame's floor mark (heel and toe on the floor where the planted run began)."""
@@ -106,6 +131,8 @@ class Overlays:
         self.sizes = [max(v.stage.size for v in scene.views if i in v.clips) for i in range(len(scene.clips))]
         self.feet = [self._feet(i) if o.contacts else None for i in range(len(scene.clips))]
         self.trails = [self._trails(i) if o.trail else None for i in range(len(scene.clips))]
+        self.highlights = [self._highlight(i) if o.highlight or o.highlight_frames else None
+                           for i in range(len(scene.clips))]
         length = o.trail_length
         self.trail_frames = scene.length if length == "all" else max(1, round(length.frames(1.0 / scene.fps)))
 
@@ -168,6 +195,26 @@ class Overlays:
         track[:, floor] = on_floor(track[:, floor], self.up, self.grounds[i] + LIFT * self.sizes[i])
         return _Trail(floor, colors, track)
 
+    def _highlight(self, i: int) -> _Highlight:
+        scene, clip, o = self.scene, self.scene.clips[i], self.scene.options
+        fig = scene.figures[i]
+        picked = joints(clip, ",".join(o.highlight), "--highlight") if o.highlight else []
+        leaf = ~np.isin(fig.b, np.asarray(clip.parents))
+        rows = np.isin(fig.a, picked) | (np.isin(fig.b, picked) & leaf)
+        frames = None
+        if o.highlight_frames:
+            before, weight = scene.timelines[i].sources(np.arange(scene.length))
+            source = before + (weight >= 0.5)
+            frames = np.zeros(scene.length, bool)
+            for a, b in capture_frame_ranges(clip, o.highlight_frames):
+                frames |= (source >= a) & (source < b)
+        # Each row's side from its colour (the figure's tints), then that side's highlight tint.
+        base, color = figure.tints(scene.colors[i]), parse_color(o.highlight_color, "highlight_color")
+        keys = list(base)
+        side = np.argmin([np.abs(fig.static[:, 8:11] - base[k]).sum(axis=1) for k in keys], axis=0)
+        hl = figure.tints(color)
+        return _Highlight(rows, frames, color, np.array([hl[keys[s]] for s in side]).reshape(-1, 3))
+
     def _feet(self, i: int) -> _Feet | None:
         scene = self.scene
         fig = scene.figures[i]
@@ -194,6 +241,8 @@ class Overlays:
         out = []
         for i, fig_rows in enumerate(rows):
             extra = []
+            if self.highlights[i] is not None:
+                self._highlighted(self.highlights[i], chunk, fig_rows)
             feet = self.feet[i]
             if feet is not None:
                 extra.append(self._contacts(feet, chunk, fig_rows, self.sizes[i]))
@@ -201,6 +250,13 @@ class Overlays:
                 extra.append(self._trail(self.trails[i], chunk, self.sizes[i]))
             out.append(np.concatenate([fig_rows, *extra], axis=1) if extra else fig_rows)
         return out
+
+    @staticmethod
+    def _highlighted(hl: _Highlight, chunk: np.ndarray, fig_rows: np.ndarray) -> None:
+        """The highlighted frames' figures in the highlight tints, the highlighted joints in the colour."""
+        if hl.frames is not None:
+            fig_rows[hl.frames[chunk], :, 8:11] = hl.tinted
+        fig_rows[:, hl.rows, 8:11] = hl.color
 
     def _contacts(self, feet: _Feet, chunk: np.ndarray, fig_rows: np.ndarray, size: float) -> np.ndarray:
         """Planted and skating feet recoloured in ``fig_rows``; the floor marks of planted feet."""

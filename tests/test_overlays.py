@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import bvhrender
-from bvhrender import batch, overlays
-from bvhrender.options import RenderOptions
+from bvhrender import batch, figure, overlays
+from bvhrender.options import RenderOptions, parse_color
 
 from conftest import WALK, assert_one_line_error, run_bvhrender
 
@@ -115,12 +115,42 @@ def test_a_trail_changes_pixels_behind_the_figure_only(walk):
     assert 50 < changed.sum() < 0.05 * changed.size
 
 
+def colours(scene: bvhrender.Scene, k: int) -> np.ndarray:
+    rows = scene.frame(k).tiles[0].rows
+    return rows[rows[:, 11] == 1]
+
+
+def test_highlighted_joints_and_frames_take_the_highlight_colour(walk):
+    yellow = parse_color("#f2c14e")
+    scene = bvhrender.prepare(walk, width=160, height=120, highlight=["LeftArm", "3"], highlight_frames="0.5s:1s,60:61")
+    left_arm, fore_arm, three = walk.names.index("LeftArm"), walk.names.index("LeftForeArm"), 3
+    pos = scene.positions(0, [5])[0]
+    rows = colours(scene, 5)
+    hl = rows[np.isclose(rows[:, 8:11], yellow, atol=1e-3).all(axis=1)]
+    # the upper arm's bone (LeftArm to LeftForeArm), point 3's bones, and both their balls
+    assert np.isclose(hl[:, 0:3], pos[left_arm], atol=1e-3).all(axis=1).sum() == 2
+    assert np.isclose(hl[:, 0:3], pos[three], atol=1e-3).all(axis=1).sum() >= 2
+    assert not np.isclose(hl[:, 0:3], pos[fore_arm], atol=1e-3).all(axis=1).any()
+    assert len(hl) < len(rows) / 3
+    # 0.5 s to 1 s at 24 fps is frames 12 to 23; frame 60 alone too: the whole figure tinted
+    allowed = np.array([*figure.tints(yellow).values(), yellow])
+    for k, on in ((11, False), (12, True), (23, True), (24, False), (60, True), (61, False)):
+        drawn = colours(scene, k)[:, 8:11]
+        assert (np.abs(drawn[:, None] - allowed[None]).max(axis=2).min(axis=1) < 1e-3).all() == on, k
+
+
 USAGE_ERRORS = [  # (flags, the flag named): judged before the file is read, exit 2
     (["--trail", "a,,b"], "--trail"), (["--trail-length", "0"], "--trail-length"),
     (["--trail-length", "soon"], "--trail-length"),
+    (["--highlight-frames", "5:2"], "--highlight-frames"), (["--highlight-frames", "0:1,7"], "--highlight-frames"),
+    (["--highlight-frames", "a:b"], "--highlight-frames"), (["--highlight-color", "bright"], "--highlight-color"),
+    (["--highlight", "LeftArm,"], "--highlight"),
 ]
 FILE_ERRORS = [  # (flags, a fragment): this skeleton's problem, exit 1 naming the file
     (["--trail", "Nope"], "no joint named 'Nope'"), (["--trail", "99"], "no point 99"),
+    (["--highlight", "Head,Nope"], "--highlight: no joint named 'Nope'"),
+    (["--highlight-frames", "0:20,90:102"], "90:102 is past its end (101 frames"),
+    (["--highlight-frames", "0s:5s"], "past its end"),
 ]
 
 

@@ -57,6 +57,13 @@ OVERLAYS: list[Spec] = [
                         help="A fading path of past positions: the root's on the floor, others in 3-D; repeatable.")),
     (("--trail-length",), dict(type=params.SPAN, default="1s", show_default=True,
                                help="How far back trails reach: frames (30), seconds (1s) or all.")),
+    (("--highlight",), dict(multiple=True, metavar="JOINT[,JOINT...]",
+                            help="Joints (names or indices) and their bones in the highlight colour; repeatable.")),
+    (("--highlight-frames",), dict(type=params.RANGES, default=None, metavar="START:END[,...]",
+                                   help="The whole figure in the highlight colour on these half-open ranges of the "
+                                        "capture: frames (0:20,150:196) or times (0s:1.5s).")),
+    (("--highlight-color",), dict(type=params.COLOR, default=_DEFAULTS.highlight_color, show_default=True,
+                                  help="The highlight colour (#rrggbb or a name).")),
 ]
 PICTURE += OVERLAYS
 VIDEO: list[Spec] = [

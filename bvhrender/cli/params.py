@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 from ..errors import OptionError
-from ..options import STYLES, Time, parse_color, parse_size
+from ..options import STYLES, Time, frame_ranges, parse_color, parse_size
 
 # Library field -> command-line flag, where they differ by more than "--" and dashes.
 FLAGS = {"width": "--size", "height": "--size", "size": "--size", "background": "--bg",
@@ -59,6 +59,16 @@ class SpanType(_LibraryType):
         if length.amount == 0:
             raise OptionError("trail_length", "must be longer than 0 (or 'all')")
         return length
+
+
+class RangesType(_LibraryType):
+    """Half-open ranges ``0:20,150:196`` (frames) or ``0s:1.5s`` (seconds), kept as text."""
+
+    name = "ranges"
+
+    def parse(self, text: str) -> str:
+        frame_ranges(text)
+        return text
 
 
 class SizeType(_LibraryType):
@@ -151,6 +161,7 @@ class DeviceType(_LibraryType):
 
 TIME = TimeType()
 SPAN = SpanType()
+RANGES = RangesType()
 SIZE = SizeType()
 COLOR = ColorType()
 FRAME_LIST = FrameListType()
