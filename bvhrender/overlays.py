@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import contacts, figure
+from . import contacts, figure, targets
 from .errors import RenderError
 from .frame import ROW
 from .options import RenderOptions, frame_ranges, parse_color
@@ -23,12 +23,15 @@ from .options import RenderOptions, frame_ranges, parse_color
 PLANTED = (0.30, 0.85, 0.45)  # a foot planted on the floor, and its mark there
 SKATING = (0.95, 0.28, 0.25)  # a foot in contact but sliding
 MARK_ALPHA = 0.8
+TARGET = (0.93, 0.36, 0.82)  # target markers and the line joining them
+TARGET_PATH_ALPHA = 0.8
 TRAIL_ALPHA = 0.85  # the newest part of a trail; older parts fade to nothing
 TRAIL_ALL_FLOOR = 0.3  # with --trail-length all, the oldest part keeps this share of it
 SEGMENTS = 64  # capsules per trail on a frame, at most: a long trail samples every few frames
 # Sizes as fractions of the figure size.
 MARK_RADIUS = 0.011
 TRAIL_RADIUS = 0.005
+TARGET_RADIUS = 0.016
 FLOOR_TRAIL_RADIUS = 0.007
 LIFT = 0.002  # floor marks and the root's trail sit this far over the floor
 _HAND_WORDS = ("hand", "wrist")
@@ -131,6 +134,7 @@ class Overlays:
         self.sizes = [max(v.stage.size for v in scene.views if i in v.clips) for i in range(len(scene.clips))]
         self.feet = [self._feet(i) if o.contacts else None for i in range(len(scene.clips))]
         self.trails = [self._trails(i) if o.trail else None for i in range(len(scene.clips))]
+        self.targets = self._targets() if o.targets else None
         self.highlights = [self._highlight(i) if o.highlight or o.highlight_frames else None
                            for i in range(len(scene.clips))]
         length = o.trail_length
@@ -195,6 +199,16 @@ class Overlays:
         track[:, floor] = on_floor(track[:, floor], self.up, self.grounds[i] + LIFT * self.sizes[i])
         return _Trail(floor, colors, track)
 
+    def _targets(self) -> np.ndarray:
+        """The targets (F or 1, K, 3) in the scene's axes, drawn with the first clip; per-frame
+        ones indexed by output frame. NaN where there is none."""
+        scene, clip = self.scene, self.scene.clips[0]
+        points = targets.load(scene.options.targets, len(clip), where(clip))
+        if len(points) > 1:
+            before, weight = scene.timelines[0].sources(np.arange(scene.length))
+            points = points[np.minimum(before + (weight >= 0.5), len(points) - 1)]
+        return scene.place(0, points)
+
     def _highlight(self, i: int) -> _Highlight:
         scene, clip, o = self.scene, self.scene.clips[i], self.scene.options
         fig = scene.figures[i]
@@ -248,6 +262,8 @@ class Overlays:
                 extra.append(self._contacts(feet, chunk, fig_rows, self.sizes[i]))
             if self.trails[i] is not None:
                 extra.append(self._trail(self.trails[i], chunk, self.sizes[i]))
+            if i == 0 and self.targets is not None:
+                extra.append(self._target_rows(chunk, self.sizes[0]))
             out.append(np.concatenate([fig_rows, *extra], axis=1) if extra else fig_rows)
         return out
 
@@ -294,6 +310,27 @@ class Overlays:
         rows[..., 8:11] = trail.colors
         rows[..., 11] = alpha[:, :, None]
         return rows.reshape(len(chunk), count * p, ROW)
+
+
+    def _target_rows(self, chunk: np.ndarray, size: float) -> np.ndarray:
+        """A ball per target (K) and, with ``targets_path``, a capsule joining each to the next (K - 1)."""
+        points = self.targets[np.minimum(chunk, len(self.targets) - 1)]  # (C, K, 3)
+        there = np.isfinite(points).all(axis=2)
+        points = np.where(there[:, :, None], points, 0.0)
+        k = points.shape[1]
+        path = self.scene.options.targets_path and k > 1
+        rows = row_block(2 * k - 1 if path else k, len(chunk))
+        balls, line = rows[:, :k], rows[:, k:]
+        balls[..., 0:3] = balls[..., 4:7] = points
+        balls[..., 3] = TARGET_RADIUS * size
+        balls[..., 7] = 0.3 * TARGET_RADIUS * size  # over the line where they meet
+        balls[..., 11] = there
+        if path:
+            line[..., 0:3], line[..., 4:7] = points[:, :-1], points[:, 1:]
+            line[..., 3] = TRAIL_RADIUS * size
+            line[..., 11] = np.where(there[:, :-1] & there[:, 1:], TARGET_PATH_ALPHA, 0.0)
+        rows[..., 8:11] = TARGET
+        return rows
 
 
 def visible(rows: np.ndarray) -> np.ndarray:

@@ -145,6 +145,11 @@ class Scene:
         (its up axis, moved by the scene's origin): where the frames draw them."""
         return self._raw_positions(i, np.asarray(k, np.int64)) - self._origin
 
+    def place(self, i: int, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) in clip ``i``'s file axes (targets, say) in the scene's axes."""
+        turn = self._turns[i]
+        return (points if turn is None else points @ turn.T) - self._origin
+
     def _survey(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One chunked pass over clip ``i``'s output frames: each frame's box (F, 2, 3), the root
         path (F, 3) and the first pose (N, 3)."""

@@ -16,15 +16,22 @@ from .errors import OptionError, RenderError
 
 
 def _read(path: str | os.PathLike, field: str = "targets", mmap: bool = False) -> np.ndarray:
+    name = repr(os.fspath(path))
+    try:
+        with open(path, "rb") as f:
+            magic = f.read(6)
+    except FileNotFoundError:
+        raise OptionError(field, f"{name}: no such file") from None
+    except OSError as e:
+        raise OptionError(field, f"{name} cannot be read: {e.strerror}") from None
+    if magic != b"\x93NUMPY":
+        raise OptionError(field, f"{name} is not a NumPy array file (.npy, as np.save writes)")
     try:
         array = np.load(path, mmap_mode="r" if mmap else None, allow_pickle=False)
-    except FileNotFoundError:
-        raise OptionError(field, f"{os.fspath(path)!r}: no such file") from None
     except (OSError, ValueError) as e:
-        raise OptionError(field, f"{os.fspath(path)!r} is not a NumPy array file (.npy): "
-                                 f"{' '.join(str(e).split())}") from None
-    if not isinstance(array, np.ndarray):  # an .npz archive
-        raise OptionError(field, f"{os.fspath(path)!r} is an .npz archive; save one array with np.save")
+        why = ("it holds Python objects, which are never unpickled; save an array of numbers"
+               if "object" in str(e).lower() or "pickle" in str(e).lower() else " ".join(str(e).split()))
+        raise OptionError(field, f"{name} cannot be read: {why}") from None
     return array
 
 

@@ -145,24 +145,77 @@ USAGE_ERRORS = [  # (flags, the flag named): judged before the file is read, exi
     (["--highlight-frames", "5:2"], "--highlight-frames"), (["--highlight-frames", "0:1,7"], "--highlight-frames"),
     (["--highlight-frames", "a:b"], "--highlight-frames"), (["--highlight-color", "bright"], "--highlight-color"),
     (["--highlight", "LeftArm,"], "--highlight"),
+    (["--targets", "TMP/bad.npy"], "--targets"), (["--targets", "TMP/missing.npy"], "--targets"),
+    (["--targets", "TMP/pickled.npy"], "--targets"), (["--targets", "TMP/text.npy"], "--targets"),
 ]
 FILE_ERRORS = [  # (flags, a fragment): this skeleton's problem, exit 1 naming the file
     (["--trail", "Nope"], "no joint named 'Nope'"), (["--trail", "99"], "no point 99"),
     (["--highlight", "Head,Nope"], "--highlight: no joint named 'Nope'"),
     (["--highlight-frames", "0:20,90:102"], "90:102 is past its end (101 frames"),
     (["--highlight-frames", "0s:5s"], "past its end"),
+    (["--targets", "TMP/short.npy"], "have 5 frames, the clip 101"),
 ]
+
+
+def _with_files(folder, flags: list[str]) -> list[str]:
+    """``flags`` with TMP/ pointing into ``folder``, where the targets files of the cases are."""
+    np.save(folder / "bad.npy", np.zeros((4, 2)))
+    np.save(folder / "short.npy", np.zeros((5, 2, 3)))
+    np.save(folder / "pickled.npy", np.array([{"a": 1}], dtype=object), allow_pickle=True)
+    (folder / "text.npy").write_text("not an array")
+    return [f.replace("TMP", str(folder)) for f in flags]
 
 
 @pytest.mark.parametrize("flags,flag", USAGE_ERRORS, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
 def test_a_bad_overlay_value_is_a_usage_error_before_any_work(tmp_path, flags, flag):
-    out = tmp_path / "out.mp4"
-    assert_one_line_error(run_bvhrender(WALK, "-o", out, "--size", "96x72", *flags), flag, status=2)
-    assert list(tmp_path.iterdir()) == []
+    out = tmp_path / "out" / "out.mp4"
+    out.parent.mkdir()
+    assert_one_line_error(run_bvhrender(WALK, "-o", out, "--size", "96x72", *_with_files(tmp_path, flags)),
+                          flag, status=2)
+    assert list(out.parent.iterdir()) == []
 
 
 @pytest.mark.parametrize("flags,fragment", FILE_ERRORS, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
 def test_an_overlay_this_file_cannot_take_is_its_error(tmp_path, flags, fragment):
-    out = tmp_path / "out.mp4"
-    assert_one_line_error(run_bvhrender(WALK, "-o", out, "--size", "96x72", *flags), str(WALK), fragment)
-    assert list(tmp_path.iterdir()) == []
+    out = tmp_path / "out" / "out.mp4"
+    out.parent.mkdir()
+    assert_one_line_error(run_bvhrender(WALK, "-o", out, "--size", "96x72", *_with_files(tmp_path, flags)),
+                          str(WALK), fragment)
+    assert list(out.parent.iterdir()) == []
+
+
+def test_targets_are_markers_where_given_and_a_path_joins_them(walk, tmp_path):
+    root = walk.world_positions()[:, 0]
+    fixed = tmp_path / "fixed.npy"
+    np.save(fixed, root[::20])  # 6 points along the root's path
+    scene = bvhrender.prepare(walk, width=160, height=120, targets=str(fixed), targets_path=True)
+    rows = scene.frame(50).tiles[0].rows
+    magenta = rows[np.isclose(rows[:, 8:11], overlays.TARGET, atol=1e-3).all(axis=1)]
+    balls = magenta[(magenta[:, 0:3] == magenta[:, 4:7]).all(axis=1)]
+    assert len(balls) == 6 and len(magenta) == 11  # 6 markers, 5 capsules between them
+    wanted = scene.place(0, root[::20])
+    assert np.abs(np.sort(balls[:, 0]) - np.sort(wanted[:, 0])).max() < 1e-3
+    per_frame = tmp_path / "per_frame.npy"
+    moving = np.repeat(root[None, :3], len(walk), axis=0)
+    moving[:30] = np.nan  # no targets before frame 30
+    np.save(per_frame, moving)
+    scene = bvhrender.prepare(walk, width=160, height=120, targets=str(per_frame))
+    assert len(scene.frame(10).tiles[0].rows) == len(scene.figures[0])
+    assert len(scene.frame(40).tiles[0].rows) == len(scene.figures[0]) + 3
+
+
+def test_batch_takes_targets_per_capture_and_a_bad_one_fails_that_file_alone(tmp_path):
+    src, aims = tmp_path / "in", tmp_path / "aims"
+    (src / "a").mkdir(parents=True)
+    (aims / "a").mkdir(parents=True)
+    for name in ("a/good.bvh", "a/bad.bvh", "none.bvh"):
+        (src / name).write_bytes(WALK.read_bytes())
+    np.save(aims / "a" / "good.npy", np.zeros((3, 3)))
+    np.save(aims / "a" / "bad.npy", np.zeros((3, 2)))
+    report = tmp_path / "report.json"
+    batch.run(src, tmp_path / "out", SMALL.replace(end=3), report=report, jobs=1, targets_dir=aims)
+    status = {r["input"]: (r["status"], r["error"]) for r in json.loads(report.read_text())["files"]}
+    assert status[str(src / "a" / "good.bvh")] == ("rendered", None)
+    assert status[str(src / "none.bvh")] == ("rendered", None)
+    state, error = status[str(src / "a" / "bad.bvh")]
+    assert state == "failed" and "(3, 2)" in error and error.startswith(str(src / "a" / "bad.bvh"))

@@ -104,6 +104,7 @@ def run(
     skip_existing: bool = False,
     report: str | os.PathLike | None = None,
     device: int | str | None = None,
+    targets_dir: str | os.PathLike | None = None,
     on_record: Callable[[Record], None] | None = None,
     on_frames: Callable[[int], None] | None = None,
     on_plan: Callable[[int], None] | None = None,
@@ -116,6 +117,9 @@ def run(
     spread the workers over every device) and a ``report`` path that cannot be written or would
     replace an input or an output. A file's failure is its record, never raised.
 
+    ``targets_dir``: a folder of target points per capture (``a/b.bvh`` takes ``a/b.npy`` there
+    where there is one; see ``--targets``); one of the wrong shape fails that file alone.
+
     ``on_plan(n)`` once the plan is made: n records are to come, through ``on_record(record)``
     as each file fails or is rendered (files skipped by ``skip_existing`` are only counted);
     ``on_frames(n)`` as frames are done. Ctrl-C (or SIGTERM, SIGHUP) stops the workers, each
@@ -124,7 +128,9 @@ def run(
     started = time.perf_counter()
     options, read = build(options, read)
     shard = _check_usage(out_dir, fmt, pattern, shard, options, jobs, device, report)
-    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard)
+    if targets_dir is not None and not os.path.isdir(targets_dir):
+        raise OptionError("targets_dir", f"{os.fspath(targets_dir)!r} is not a folder")
+    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, targets_dir)
     if report is not None and (replaced := the_plan.replaces(report)) is not None:
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
 

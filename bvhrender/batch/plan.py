@@ -31,6 +31,7 @@ class Job:
     input: str
     output: str
     size: int  # the BVH's bytes: its length, near enough to balance the workers
+    targets: str | None = None  # --targets-dir: this capture's targets file, where there is one
 
     @property
     def sequence(self) -> bool:
@@ -123,8 +124,9 @@ def _size(path: str) -> int:
 
 
 def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, pattern: str = dataset.DEFAULT_GLOB,
-         shard: tuple[int, int] | None = None) -> Plan:
-    """The plan for shard ``shard`` (K, N) of the files under ``in_dir`` (all with None). Reads
+         shard: tuple[int, int] | None = None, targets_dir: str | os.PathLike | None = None) -> Plan:
+    """The plan for shard ``shard`` (K, N) of the files under ``in_dir`` (all with None), each
+    with its targets from ``targets_dir`` (``a/b.bvh``: ``a/b.npy`` there, if it exists). Reads
     only: nothing is written or removed."""
     relatives = _captures(in_dir, out_dir, pattern)
     inputs, outputs = _Places(), _Places()
@@ -159,7 +161,8 @@ def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, patter
             failed.append(failure(source, output.path, f"its output {output.path!r} would replace the input "
                                                        f"{replaced!r}"))
         else:
-            jobs.append(Job(source, output.path, _size(source)))
+            aims = None if targets_dir is None else Path(targets_dir, rel).with_suffix(".npy")
+            jobs.append(Job(source, output.path, _size(source), os.fspath(aims) if aims and aims.is_file() else None))
     jobs.sort(key=lambda job: (-job.size, os.fsencode(job.input)))
     return Plan(jobs, failed, inputs, outputs)
 

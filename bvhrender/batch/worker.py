@@ -65,6 +65,8 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
     the new one is complete, so a failed re-render leaves the old output as it was."""
     started = time.perf_counter()
     try:
+        if job.targets is not None:  # a targets file of the wrong shape fails this file alone
+            options = options.replace(targets=job.targets)
         clip = load(job.input, read)
         measures = contacts.of_clip(clip.select(options.start, options.end)).summary() if options.contacts else None
         stats = render(clip, job.output, options, renderer=renderer, progress=_FrameReporter(conn))

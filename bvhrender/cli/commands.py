@@ -82,10 +82,12 @@ def info_command(clip: str, read: ReadOptions, as_json: bool, with_contacts: boo
               help="Render only shard K of N (K from 0 to N-1), chosen by a hash of each relative path.")
 @click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
+@click.option("--targets-dir", type=click.Path(file_okay=False, exists=True), default=None,
+              help="Targets per capture by relative path: IN_DIR/a/b.bvh takes DIR/a/b.npy where there is one.")
 @shared(PICTURE, VIDEO, READ, device_all=True)
 def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None, shard: tuple[int, int] | None,
-                  skip_existing: bool, report: str | None, options: RenderOptions, read: ReadOptions, quiet: bool,
-                  device: int | str | None) -> None:
+                  skip_existing: bool, report: str | None, targets_dir: str | None, options: RenderOptions,
+                  read: ReadOptions, quiet: bool, device: int | str | None) -> None:
     """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
     from .. import batch
     from ..progress import Bar
@@ -105,7 +107,8 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
 
     try:
         summary = batch.run(in_dir, out_dir, options, read, fmt=fmt, pattern=pattern, jobs=jobs, shard=shard,
-                            skip_existing=skip_existing, report=report, device=device, on_plan=planned,
+                            skip_existing=skip_existing, report=report, device=device, targets_dir=targets_dir,
+                            on_plan=planned,
                             on_frames=lambda n: bar.advance(frames=n), on_record=recorded)
     finally:
         bar.close()

@@ -64,6 +64,10 @@ OVERLAYS: list[Spec] = [
                                         "capture: frames (0:20,150:196) or times (0s:1.5s).")),
     (("--highlight-color",), dict(type=params.COLOR, default=_DEFAULTS.highlight_color, show_default=True,
                                   help="The highlight colour (#rrggbb or a name).")),
+    (("--targets",), dict(type=click.Path(dir_okay=False), default=None, metavar="FILE.npy",
+                          help="Target points drawn as markers: (K, 3), or per frame (F, K, 3) with NaN rows for "
+                               "none, in the clip's file units.")),
+    (("--targets-path",), dict(is_flag=True, default=False, help="Join the targets with a line.")),
 ]
 PICTURE += OVERLAYS
 VIDEO: list[Spec] = [
