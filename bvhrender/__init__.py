@@ -29,16 +29,19 @@ _EXPORTS = {
     "Renderer": "gl",
     "RenderStats": "pipeline", "frames": "pipeline", "render": "pipeline",
     "Skeleton": "skeleton",
+    "onion": "onionskin",
 }
 __all__ = [
     "BVHError", "BVHRenderError", "Clip", "OptionError", "OutputError", "ReadOptions", "RenderError", "RenderOptions",
-    "RenderStats", "Renderer", "Scene", "Skeleton", "Time", "frames", "load", "loads", "prepare", "render",
+    "RenderStats", "Renderer", "Scene", "Skeleton", "Time", "frames", "load", "loads", "onion", "prepare",
+    "render",
 ]
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
     from .clip import Clip, load, loads
     from .errors import BVHError, BVHRenderError, OptionError, OutputError, RenderError
     from .gl import Renderer
+    from .onionskin import onion
     from .options import ReadOptions, RenderOptions, Time
     from .pipeline import RenderStats, frames, render
     from .scene import Scene, prepare

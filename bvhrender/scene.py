@@ -101,7 +101,7 @@ class Scene:
         side = figure.sides(self.clips[0].names, self.clips[0].parents)
         front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
         self.views = self._layout(boxes, roots, sizes, front)
-        self._overlays = overlays.Overlays(self) if overlays.wanted(o) else None
+        self.additions = overlays.Overlays(self) if overlays.wanted(o) else None  # trails, contacts, ...
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
                               [(v.viewport, v.clips) for v in self.views], o.width, o.height,
                               overlay=self.overlay, stamped=o.label, length=self.length)
@@ -219,8 +219,8 @@ class Scene:
         for s in range(0, len(order), CHUNK):
             chunk = order[s : s + CHUNK]
             rows = [figure.instances(f, self.positions(i, chunk)) for i, f in enumerate(self.figures)]
-            if self._overlays is not None:
-                rows = self._overlays.add(chunk, rows)
+            if self.additions is not None:
+                rows = self.additions.add(chunk, rows)
             per_view = []
             for v in self.views:
                 track = v.rig.track
@@ -232,7 +232,7 @@ class Scene:
                 for v, (view_rows, shift) in zip(self.views, per_view):
                     cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
                     centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
-                    shown = view_rows[j] if self._overlays is None else overlays.visible(view_rows[j])
+                    shown = view_rows[j] if self.additions is None else overlays.visible(view_rows[j])
                     tiles.append(Tile(v.viewport, cam, shown, tuple(centre), v.fade, v.stage))
                 yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
 

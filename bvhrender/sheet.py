@@ -153,12 +153,12 @@ def _styles(styles: Sequence[str] | None, default: str) -> list[str]:
     return chosen
 
 
-def _target(output: str | os.PathLike, source: str | os.PathLike | Clip) -> Output:
-    """The sheet's file, checked before any work: one PNG, writable, not the input."""
+def png_target(output: str | os.PathLike, source: str | os.PathLike | Clip, what: str = "a sheet") -> Output:
+    """The sheet's (or another still's) file, checked before any work: one PNG, writable, not the input."""
     path = os.fspath(output)
     target = Output.parse(path) if os.path.splitext(path)[1].lower() == ".png" else None
     if target is None or target.sequence:
-        raise OutputError(f"a sheet is one PNG image, not {path!r}")
+        raise OutputError(f"{what} is one PNG image, not {path!r}")
     target.check_writable()
     input_path = source.source if isinstance(source, Clip) else os.fspath(source)
     if input_path != "<string>" and target.overwrites(input_path):
@@ -183,7 +183,7 @@ def write_sheet(
     (width, height). Key frames: see ``keyframes``; ``columns``: panels per row (default all
     in one); ``styles``: one block of rows each (default ``options.style``). Everything is
     checked before the first panel is drawn."""
-    target = _target(output, source)
+    target = png_target(output, source)
     chosen = _styles(styles, options.style)
     if columns is not None:
         _whole("columns", columns, 1)

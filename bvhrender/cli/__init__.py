@@ -6,7 +6,7 @@ interrupted. No traceback unless ``--debug`` is given anywhere on the command li
 
     params     click types for bvhrender's values, and which flag sets which library field
     common     the flags commands share, parsed into RenderOptions and ReadOptions
-    commands   render (the default), info, batch, check, sheet
+    commands   render (the default), info, batch, check, sheet, onion
 """
 
 from __future__ import annotations
@@ -93,6 +93,7 @@ def cli() -> None:
       bvhrender batch IN_DIR -o OUT_DIR       a whole dataset, in parallel
       bvhrender check clip.bvh --golden DIR   golden-image test for CI
       bvhrender sheet clip.bvh -o sheet.png   key frames in one image
+      bvhrender onion clip.bvh -o teaser.png  poses in one scene, older ones fading
 
     Add --debug anywhere to see a traceback instead of a one-line error.
     """

@@ -184,3 +184,29 @@ def sheet_command(clip: str, output: str, frames: int | tuple[int, ...], every, 
                                       device=device)
     if not quiet:
         click.echo(f"wrote {output}: {width}x{height}", err=True)
+
+
+@cli.command("onion")
+@click.argument("clip", type=click.Path(dir_okay=False, exists=True))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="The still, a .png file.")
+@click.option("--frames", type=params.FRAME_CHOICE, default="6", show_default=True,
+              help="How many poses, spread evenly; or a list of output frame numbers, e.g. 0,40,80.")
+@click.option("--every", type=params.TIME, default=None,
+              help="One pose every interval instead: 0.5s (seconds) or 30 (frames).")
+@click.option("--fade", type=click.Choice(["linear", "none"]), default="linear", show_default=True,
+              help="Older poses fade into the background, or not.")
+@shared(PICTURE, READ)
+def onion_command(clip: str, output: str, frames: int | tuple[int, ...], every, fade: str, options: RenderOptions,
+                  read: ReadOptions, quiet: bool, device: int | None) -> None:
+    """Several poses of CLIP in one scene and one PNG, older ones fading: the teaser still
+    (add --trail root for the path walked)."""
+    from ..onionskin import onion
+
+    ctx = click.get_current_context()
+    if every is not None and ctx.get_parameter_source("frames") is not click.core.ParameterSource.DEFAULT:
+        raise click.UsageError("--frames and --every are mutually exclusive: give one or the other", ctx)
+    count, picks = (frames, None) if isinstance(frames, int) else (None, list(frames))
+    image = onion(clip, output, options, read=read, count=None if every is not None else count, frames=picks,
+                  every=every, fade=fade, device=device)
+    if not quiet:
+        click.echo(f"wrote {output}: {image.shape[1]}x{image.shape[0]}", err=True)

@@ -1,0 +1,99 @@
+"""Onion-skin stills: several poses of one clip in one scene and one image, older ones fading
+into the background, under one camera framing them all (the teaser figure papers show).
+
+The poses are the figure's rows at the chosen output frames, drawn together in one impostor
+pass, sorted back to front; a pose fades by blending its colours towards the background, so
+it stays opaque (no pose shows through another, each still casts its shadow). Overlays come
+with the poses: highlights and contacts on each, trails (``--trail root``) on the last, reaching
+back to the first pose.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from . import figure, files
+from .clip import Clip
+from .errors import OptionError
+from .frame import Frame, Tile
+from .gl import Renderer
+from .options import ReadOptions, RenderOptions, Time, build, parse_color
+from .scene import ClipLike, Scene, load_all
+from .sheet import keyframes, png_target
+
+FADES = ("linear", "none")
+OLDEST = 0.75  # with fading, the first pose is this far from its colour to the background's
+POSES = 6  # poses when none are chosen
+
+
+def onion(
+    clip: ClipLike,
+    output: str | os.PathLike | None = None,
+    options: RenderOptions | None = None,
+    *,
+    read: ReadOptions | None = None,
+    count: int | None = None,
+    frames: Sequence[int] | None = None,
+    every: Time | str | float | None = None,
+    fade: str = "linear",
+    renderer: Renderer | None = None,
+    device: int | None = None,
+    **fields: Any,
+) -> np.ndarray:
+    """The onion-skin image of ``clip`` (a Clip or a path) as (H, W, 3) uint8, also written to
+    ``output`` (one PNG, atomically) when given. Poses at output frames ``frames``, else one
+    ``every`` interval, else ``count`` (default ``POSES``) spread evenly (see
+    ``sheet.keyframes``); ``fade``: ``linear`` (older poses fade) or ``none``. ``fields``: any
+    ``RenderOptions`` or ``ReadOptions`` field. Everything is checked before anything is drawn."""
+    if fade not in FADES:
+        raise OptionError("fade", f"unknown value {fade!r}; choose from {', '.join(FADES)}")
+    options, read = build(options, read, fields)
+    target = png_target(output, clip if isinstance(clip, Clip) else os.fspath(clip), "an onion-skin still") \
+        if output is not None else None
+    if options.camera == "follow":  # one camera for every pose
+        options = options.replace(camera="fit")
+    loaded = load_all(clip, read)
+    if len(loaded) != 1:
+        raise OptionError("clip", f"an onion-skin still shows one clip, got {len(loaded)}")
+    probe = Scene(loaded, options.replace(trail=()))
+    picks = keyframes(probe.length, probe.fps, count=count if count is not None or frames or every else POSES,
+                      frames=frames, every=every)
+    # trails reach from the last pose back to the first
+    scene = Scene(loaded, options.replace(trail_length=Time(max(1, picks[-1] - picks[0]), False)))
+    image = _draw(scene, picks, fade, renderer, device)
+    if target is not None:
+        files.write_png(target.path, image)
+    return image
+
+
+def _draw(scene: Scene, picks: list[int], fade: str, renderer: Renderer | None, device: int | None) -> np.ndarray:
+    o, view = scene.options, scene.views[0]
+    fig = scene.figures[0]
+    chunk = np.asarray(picks, np.int64)
+    rows = figure.instances(fig, scene.positions(0, chunk))
+    if scene.additions is not None:
+        rows = scene.additions.add(chunk, [rows])[0]
+    poses = rows[:, : len(fig)]
+    if fade != "none" and len(picks) > 1:
+        weight = OLDEST * (1 - np.arange(len(picks)) / (len(picks) - 1))  # the last pose is itself
+        bg = np.asarray(parse_color(o.background, "background"), np.float32)
+        poses[:, :, 8:11] += weight[:, None, None].astype(np.float32) * (bg - poses[:, :, 8:11])
+    drawn = np.concatenate([poses.reshape(-1, rows.shape[2]), rows[-1, len(fig):]])
+    drawn = figure.back_to_front(drawn[None], view.rig.base.eye)[0]
+    drawn = drawn[drawn[:, 11] > 0]
+    cam = view.rig.base
+    centre = cam.target - scene.upv * (cam.target @ scene.upv - view.stage.ground)
+    frame = Frame(picks[-1], o.width, o.height, o.msaa,
+                  (Tile(view.viewport, cam, drawn, tuple(centre), view.fade, view.stage),))
+    own = renderer is None
+    r = Renderer(o.width, o.height, o.msaa, device=device) if own else renderer
+    try:
+        r.draw(frame)
+        return r.rgb()
+    finally:
+        if own:
+            r.release()
