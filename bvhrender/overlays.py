@@ -27,7 +27,7 @@ TARGET = (0.93, 0.36, 0.82)  # target markers and the line joining them
 TARGET_PATH_ALPHA = 0.8
 TRAIL_ALPHA = 0.85  # the newest part of a trail; older parts fade to nothing
 TRAIL_ALL_FLOOR = 0.3  # with --trail-length all, the oldest part keeps this share of it
-SEGMENTS = 64  # capsules per trail on a frame, at most: a long trail samples every few frames
+SEGMENTS = 32  # capsules per trail on a frame, at most: a long trail samples every few frames
 # Sizes as fractions of the figure size.
 MARK_RADIUS = 0.011
 TRAIL_RADIUS = 0.005

@@ -104,7 +104,7 @@ def test_long_trails_sample_every_few_frames_and_all_keeps_the_whole_path(walk):
     scene = bvhrender.prepare(walk, width=160, height=120, trail=["feet", "LeftHand"], trail_length="all")
     rows = trail_rows(scene, 100)
     assert len(rows) <= 3 * overlays.SEGMENTS  # three points, each at most SEGMENTS capsules
-    assert len(rows) >= 3 * 45 and rows[:, 11].min() >= overlays.TRAIL_ALL_FLOOR * overlays.TRAIL_ALPHA - 0.02
+    assert len(rows) >= 3 * (overlays.SEGMENTS - 10) and rows[:, 11].min() >= overlays.TRAIL_ALL_FLOOR * overlays.TRAIL_ALPHA - 0.02
     assert not np.isclose(rows[:, 1], scene.views[0].stage.ground, atol=0.5).all()  # in 3-D
 
 
