@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from . import figure, files
-from .clip import Clip
 from .errors import OptionError
 from .frame import Frame, Tile
 from .gl import Renderer
+from .motion import Motion
 from .options import ReadOptions, RenderOptions, Time, build, parse_color
 from .scene import ClipLike, Scene, load_all
 from .sheet import keyframes, png_target
@@ -44,7 +44,7 @@ def onion(
     device: int | None = None,
     **fields: Any,
 ) -> np.ndarray:
-    """The onion-skin image of ``clip`` (a Clip or a path) as (H, W, 3) uint8, also written to
+    """The onion-skin image of ``clip`` (a clip of any kind, or a path) as (H, W, 3) uint8, also written to
     ``output`` (one PNG, atomically) when given. Poses at output frames ``frames``, else one
     ``every`` interval, else ``count`` (default ``POSES``) spread evenly (see
     ``sheet.keyframes``); ``fade``: ``linear`` (older poses fade) or ``none``. ``fields``: any
@@ -52,7 +52,7 @@ def onion(
     if fade not in FADES:
         raise OptionError("fade", f"unknown value {fade!r}; choose from {', '.join(FADES)}")
     options, read = build(options, read, fields)
-    target = png_target(output, clip if isinstance(clip, Clip) else os.fspath(clip), "an onion-skin still") \
+    target = png_target(output, clip if isinstance(clip, Motion) else os.fspath(clip), "an onion-skin still") \
         if output is not None else None
     if options.camera == "follow":  # one camera for every pose
         options = options.replace(camera="fit")

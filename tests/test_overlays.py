@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import bvhrender
-from bvhrender import batch, figure, overlays
+from bvhrender import batch, contacts, figure, overlays
 from bvhrender.options import RenderOptions, parse_color
 
 from conftest import WALK, assert_one_line_error, run_bvhrender
@@ -104,7 +104,8 @@ def test_long_trails_sample_every_few_frames_and_all_keeps_the_whole_path(walk):
     scene = bvhrender.prepare(walk, width=160, height=120, trail=["feet", "LeftHand"], trail_length="all")
     rows = trail_rows(scene, 100)
     assert len(rows) <= 3 * overlays.SEGMENTS  # three points, each at most SEGMENTS capsules
-    assert len(rows) >= 3 * (overlays.SEGMENTS - 10) and rows[:, 11].min() >= overlays.TRAIL_ALL_FLOOR * overlays.TRAIL_ALPHA - 0.02
+    assert len(rows) >= 3 * (overlays.SEGMENTS - 10)
+    assert rows[:, 11].min() >= overlays.TRAIL_ALL_FLOOR * overlays.TRAIL_ALPHA - 0.02
     assert not np.isclose(rows[:, 1], scene.views[0].stage.ground, atol=0.5).all()  # in 3-D
 
 
@@ -219,3 +220,20 @@ def test_batch_takes_targets_per_capture_and_a_bad_one_fails_that_file_alone(tmp
     assert status[str(src / "none.bvh")] == ("rendered", None)
     state, error = status[str(src / "a" / "bad.bvh")]
     assert state == "failed" and "(3, 2)" in error and error.startswith(str(src / "a" / "bad.bvh"))
+
+
+def test_overlays_work_on_joint_arrays(walk):
+    from motion_synth import t2m_walk
+
+    joints = bvhrender.from_joints(t2m_walk(), skeleton="t2m", fps=24)
+    found = contacts.of_clip(joints)
+    assert [f.name for f in found.feet] == ["left_ankle", "right_ankle"]
+    assert found.limits.units == "metres"
+    # the same walk's BVH: the same planted frames (the ankles are the same points)
+    assert (found.planted == contacts.of_clip(walk).planted).mean() > 0.95
+    scene = bvhrender.prepare(joints, width=160, height=120, contacts=True, trail=["root", "feet", "hands"],
+                              highlight=["left_knee"], highlight_frames="0:10")
+    rows = scene.frame(30).tiles[0].rows
+    assert len(rows[rows[:, 11] < 1]) > 20  # trails and the floor mark
+    image = bvhrender.onion(joints, count=3, trail=["root"], width=96, height=72)
+    assert image.shape == (72, 96, 3)

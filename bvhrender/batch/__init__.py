@@ -14,18 +14,32 @@ callbacks. Workers are spawned, so a script calling ``run`` must do so under
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-from .. import dataset
+from .. import dataset, files
 from ..encode import KINDS, check_frame_size
 from ..errors import OptionError
 from ..options import ReadOptions, RenderOptions, build
 from . import plan
 from .plan import Job
 from .pool import Pool, stoppable
-from .report import FAILED, RENDERED, SKIPPED, Record, Summary, check_writable, write_report
+from .report import (
+    FAILED,
+    PAGE,
+    RENDERED,
+    SKIPPED,
+    Record,
+    Summary,
+    check_writable,
+    kept_report,
+    key_of,
+    read_kept,
+    write_report,
+)
 
 __all__ = ["FAILED", "RENDERED", "SKIPPED", "Record", "Summary", "default_jobs", "run", "write_report"]
 
@@ -104,6 +118,7 @@ def run(
     skip_existing: bool = False,
     report: str | os.PathLike | None = None,
     device: int | str | None = None,
+    gallery: bool = False,
     targets_dir: str | os.PathLike | None = None,
     on_record: Callable[[Record], None] | None = None,
     on_frames: Callable[[int], None] | None = None,
@@ -116,6 +131,12 @@ def run(
     or ``"K/N"``, the frame size for the format, ``jobs``, ``device`` (an index, or ``"all"`` to
     spread the workers over every device) and a ``report`` path that cannot be written or would
     replace an input or an output. A file's failure is its record, never raised.
+
+    ``gallery``: a poster beside each output (``poster.py``), the run's report kept inside
+    ``out_dir`` (``report.kept_report``; files skipped by ``skip_existing`` take their details
+    from the reports kept there before, or are read and described, not rendered, where none
+    has them) and, at the end, the page ``OUT/index.html`` of every report kept there
+    (``gallery.py``).
 
     ``targets_dir``: a folder of target points per capture (``a/b.bvh`` takes ``a/b.npy`` there
     where there is one; see ``--targets``); one of the wrong shape fails that file alone.
@@ -130,11 +151,19 @@ def run(
     shard = _check_usage(out_dir, fmt, pattern, shard, options, jobs, device, report)
     if targets_dir is not None and not os.path.isdir(targets_dir):
         raise OptionError("targets_dir", f"{os.fspath(targets_dir)!r} is not a folder")
-    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, targets_dir)
+    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, posters=gallery, targets_dir=targets_dir)
     if report is not None and (replaced := the_plan.replaces(report)) is not None:
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
+    if gallery:
+        _check_page(the_plan, Path(out_dir, PAGE))
+    kept = read_kept(out_dir) if gallery and os.path.isdir(out_dir) else {}  # a bad one fails now, not at the end
 
     todo, records = plan.settle(the_plan.jobs, skip_existing)
+    records = [r.carried(kept[key_of(r)]) if key_of(r) in kept else r for r in records]
+    if gallery:  # a file skipped with no details known (rendered without --gallery): described, not rendered
+        unknown = {r.input for r in records if r.joints is None or r.poster is None}
+        todo += [dataclasses.replace(job, describes=True) for job in the_plan.jobs if job.input in unknown]
+        records = [r for r in records if r.input not in unknown]
     todo, refused, made = plan.make_folders(todo, out_dir) if todo else ([], [], [])
     failed = the_plan.failed + refused
     records += failed
@@ -158,7 +187,32 @@ def run(
     summary = Summary.of(records, time.perf_counter() - started)
     if report is not None:
         write_report(report, records, summary)
+    if gallery:
+        _keep(out_dir, shard, records, summary)
     return summary
+
+
+def _check_page(the_plan: plan.Plan, page: Path) -> None:
+    """``OptionError`` for a gallery page that would replace an input, an output or a file of someone else's."""
+    from ..gallery import check_output
+
+    if (replaced := the_plan.replaces(page)) is not None:
+        raise OptionError("gallery", f"its page {os.fspath(page)!r} would replace {replaced}")
+    if page.parent.is_dir():
+        try:
+            check_output(page.parent, page)
+        except OptionError as e:
+            raise OptionError("gallery", e.reason) from None
+
+
+def _keep(out_dir: str | os.PathLike, shard: tuple[int, int] | None, records: list[Record], summary: Summary) -> None:
+    """The run's report kept inside ``out_dir``, then the page of every report kept there."""
+    from ..gallery import write_page
+
+    kept = kept_report(out_dir, shard)
+    files.make_folders(kept.parent)
+    write_report(kept, records, summary, root=out_dir)
+    write_page(out_dir)
 
 
 def _render(todo: list[Job], options: RenderOptions, read: ReadOptions, devices: list[int | None],

@@ -15,7 +15,7 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
-from .. import dataset, files
+from .. import dataset, files, poster
 from ..encode import Output
 from ..errors import OutputError
 from .report import SKIPPED, Record, failure
@@ -31,6 +31,8 @@ class Job:
     input: str
     output: str
     size: int  # the BVH's bytes: its length, near enough to balance the workers
+    poster: str | None = None  # where its poster goes (``batch --gallery``), beside the output
+    describes: bool = False  # up to date: only its details and poster are wanted (``batch --gallery``)
     targets: str | None = None  # --targets-dir: this capture's targets file, where there is one
 
     @property
@@ -124,10 +126,11 @@ def _size(path: str) -> int:
 
 
 def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, pattern: str = dataset.DEFAULT_GLOB,
-         shard: tuple[int, int] | None = None, targets_dir: str | os.PathLike | None = None) -> Plan:
+         shard: tuple[int, int] | None = None, posters: bool = False,
+         targets_dir: str | os.PathLike | None = None) -> Plan:
     """The plan for shard ``shard`` (K, N) of the files under ``in_dir`` (all with None), each
-    with its targets from ``targets_dir`` (``a/b.bvh``: ``a/b.npy`` there, if it exists). Reads
-    only: nothing is written or removed."""
+    job with a poster beside its output when ``posters`` and its targets from ``targets_dir``
+    (``a/b.bvh``: ``a/b.npy`` there, if it exists). Reads only: nothing is written or removed."""
     relatives = _captures(in_dir, out_dir, pattern)
     inputs, outputs = _Places(), _Places()
     targets: dict[PurePosixPath, Path] = {}  # a video, or a sequence's folder
@@ -146,6 +149,10 @@ def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, patter
         else:
             outputs.add_file(target, output.path)
     clashes = dataset.collisions(targets)
+
+    def poster_of(rel: PurePosixPath) -> str:
+        return poster.path_for(targets[rel], SUFFIXES[fmt])
+
     jobs, failed = [], []
     for rel in relatives:
         if shard is not None and not dataset.in_shard(rel, *shard):
@@ -160,9 +167,13 @@ def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, patter
         elif (replaced := inputs.replaced_by(output)) is not None:
             failed.append(failure(source, output.path, f"its output {output.path!r} would replace the input "
                                                        f"{replaced!r}"))
+        elif posters and (replaced := inputs.replaced_by(poster_of(rel))) is not None:
+            failed.append(failure(source, output.path, f"its poster {poster_of(rel)!r} would replace the input "
+                                                       f"{replaced!r}"))
         else:
             aims = None if targets_dir is None else Path(targets_dir, rel).with_suffix(".npy")
-            jobs.append(Job(source, output.path, _size(source), os.fspath(aims) if aims and aims.is_file() else None))
+            jobs.append(Job(source, output.path, _size(source), poster_of(rel) if posters else None,
+                            targets=os.fspath(aims) if aims and aims.is_file() else None))
     jobs.sort(key=lambda job: (-job.size, os.fsencode(job.input)))
     return Plan(jobs, failed, inputs, outputs)
 
@@ -171,14 +182,19 @@ def settle(jobs: list[Job], skip_existing: bool) -> tuple[list[Job], list[Record
     """Sweep each output folder once (dead runs' temporaries go, a set a dead run was swapping
     is made whole again: before its age is judged), then the jobs still to do and the records
     of those skipped as up to date."""
-    for folder in dict.fromkeys(job.folder for job in jobs):
+    for folder in dict.fromkeys(f for job in jobs for f in (job.folder, job.holder)):
         files.sweep(folder)
     if not skip_existing:
         return jobs, []
     todo, skipped = [], []
     for job in jobs:
         (skipped if job.up_to_date() else todo).append(job)
-    return todo, [Record(job.input, job.output, SKIPPED) for job in skipped]
+    return todo, [Record(job.input, job.output, SKIPPED, poster=job.poster if _exists(job.poster) else None)
+                  for job in skipped]
+
+
+def _exists(path: str | None) -> bool:
+    return path is not None and os.path.isfile(path)
 
 
 def make_folders(jobs: list[Job], out_dir: str | os.PathLike) -> tuple[list[Job], list[Record], list[Path]]:
