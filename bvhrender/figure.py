@@ -6,7 +6,8 @@ holds between joints and bones alike. One instance row is ``frame.ROW`` float32s
 
     a.xyz, radius,  b.xyz, depth bias,  r, g, b, alpha
 
-(alpha 1 for the figure; overlays fade with less, cast no shadow under 1 and are not drawn at 0)
+(alpha 1 for the figure; under 1 a translucent link of a chain, a trail, with flat ends and no
+shadow; 0 not drawn)
 
 Radii scale with the figure (``figure_size``), so file units never matter, and shrink where
 points crowd (fingers, face rigs) so neighbouring balls and bones never swell into one blob.

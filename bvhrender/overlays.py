@@ -6,7 +6,9 @@ chunked pass (the few points it tracks, not whole poses) and resolves names agai
 skeleton, so a joint a skeleton lacks fails before any frame is drawn. ``add(chunk, rows)`` then
 recolours each clip's figure rows (planted and skating feet, highlights) and appends its overlay
 rows. Every overlay array has a fixed width per chunk; rows not shown on a frame have alpha 0,
-which the renderer skips. Translucent rows (alpha under 1) cast no shadow.
+which the renderer skips. A translucent row (alpha under 1) is a link of a chain, a trail or the
+line through targets: the impostor cuts its ends flat, so where two links meet each pixel blends
+once (round ends would overlap and show a bead at every join), and it casts no shadow.
 """
 
 from __future__ import annotations
@@ -22,7 +24,6 @@ from .options import RenderOptions, frame_ranges, parse_color
 
 PLANTED = (0.30, 0.85, 0.45)  # a foot planted on the floor, and its mark there
 SKATING = (0.95, 0.28, 0.25)  # a foot in contact but sliding
-MARK_ALPHA = 0.8
 TARGET = (0.93, 0.36, 0.82)  # target markers and the line joining them
 TARGET_PATH_ALPHA = 0.8
 TRAIL_ALPHA = 0.85  # the newest part of a trail; older parts fade to nothing
@@ -285,7 +286,7 @@ class Overlays:
         marks[:, :, 3] = MARK_RADIUS * size
         marks[:, :, 4:7] = feet.mark_b[chunk]
         marks[:, :, 8:11] = PLANTED
-        marks[:, :, 11] = np.where(planted, MARK_ALPHA, 0.0)
+        marks[:, :, 11] = planted  # opaque: a mark is no trail link (see the module)
         return marks
 
 

@@ -8,6 +8,7 @@ proven to hold its overlay: the same frame without it fails the comparison.
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 
 import imageio.v3 as iio
 import numpy as np
@@ -77,3 +78,25 @@ def test_trails_are_anti_aliased_like_the_figure(renderer):
     assert touched.sum() > 40
     partial = ((diff > 0) & (diff < 0.6 * diff.max())).sum()  # edge pixels, partly covered
     assert partial > 0.3 * touched.sum()
+
+
+def test_trail_links_blend_once_where_they_meet(renderer):
+    """Two translucent links meeting end to end draw as one capsule would: no bead at the join."""
+    scene = bvhrender.prepare(WALK, width=320, height=240)
+    frame = scene.frame(0)
+    tile = frame.tiles[0]
+    centre = np.asarray(tile.centre, np.float32)
+    side = np.cross(np.asarray(tile.stage.up), tile.camera.target - tile.camera.eye).astype(np.float32)
+    side *= 0.4 * tile.stage.size / np.linalg.norm(side)
+
+    def draw(*links):
+        rows = np.zeros((len(links), 12), np.float32)
+        for row, (a, b) in zip(rows, links):
+            row[0:3], row[3], row[4:7], row[8:12] = a, 0.01 * tile.stage.size, b, (0.9, 0.9, 0.9, 0.6)
+        renderer.draw(replace(frame, tiles=(replace(tile, rows=rows),), labels=()))
+        return renderer.rgb().astype(int)
+
+    one = draw((centre - side, centre + side))
+    two = draw((centre - side, centre), (centre, centre + side))
+    assert (np.abs(one - draw()).max(axis=2) > 30).sum() > 100  # the capsule shows
+    assert np.abs(one - two).max() <= 6

@@ -68,7 +68,8 @@ def test_only_the_planted_foot_is_coloured_and_marked(walk):
     for j, (planted, swinging) in enumerate(((right, left), (left, right))):  # frame 18, then 30
         rows = scene.frame([18, 30][j]).tiles[0].rows
         green = rows[np.all(np.isclose(rows[:, 8:11], overlays.PLANTED), axis=1)]
-        bones, marks = green[green[:, 11] == 1], green[green[:, 11] < 1]
+        on_floor = np.isclose(green[:, 1], scene.views[0].stage.ground + overlays.LIFT * scene.views[0].stage.size)
+        bones, marks = green[~on_floor], green[on_floor]
         assert len(bones) and np.isclose(bones[:, 0:3], pos[j, planted], atol=1e-3).all(axis=1).any()
         assert not np.isclose(green[:, 0:3], pos[j, swinging], atol=1e-3).all(axis=1).any()
         assert len(marks) == 1  # one mark, on the floor under the planted heel

@@ -13,7 +13,7 @@ flat in vec3 v_b;
 flat in float v_r;
 flat in float v_bias;
 flat in vec3 v_color;
-flat in float v_alpha;         // overlays fade; the figure is opaque (1)
+flat in float v_alpha;         // under 1: a translucent link of a chain (a trail); the figure is 1
 out vec4 f_color;
 
 // Nearest hit of the ray t * rd with the capsule, or -1.
@@ -51,7 +51,11 @@ void main() {
     vec3 ba = v_b - v_a;
     float baba = dot(ba, ba), bard = dot(ba, rd);
     float den = baba - bard * bard;
-    float s = den > 1e-9 * baba ? clamp((dot(v_a, rd) * bard - dot(v_a, ba)) / den, 0.0, 1.0) : 0.0;
+    float s_line = den > 1e-9 * baba ? (dot(v_a, rd) * bard - dot(v_a, ba)) / den : 0.0;
+    // A translucent capsule is one link of a chain (a trail): its ends are cut flat, so where
+    // two links meet each pixel blends once, not twice.
+    if (v_alpha < 1.0 && baba > 1e-12 && (s_line < 0.0 || s_line >= 1.0)) discard;
+    float s = clamp(s_line, 0.0, 1.0);
     vec3 c = v_a + s * ba;
     float tc = dot(c, rd);
     float miss = length(tc * rd - c) - v_r;                  // < 0 inside the silhouette
