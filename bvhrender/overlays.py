@@ -307,7 +307,7 @@ class Overlays:
         rows = row_block(count * p, len(chunk)).reshape(len(chunk), count, p, ROW)
         rows[..., 0:3] = trail.track[np.maximum(older, 0)]
         rows[..., 3] = np.where(trail.floor, FLOOR_TRAIL_RADIUS, TRAIL_RADIUS) * size
-        rows[..., 4:7] = trail.track[newer]
+        rows[..., 4:7] = trail.track[np.maximum(newer, 0)]
         rows[..., 8:11] = trail.colors
         rows[..., 11] = alpha[:, :, None]
         return rows.reshape(len(chunk), count * p, ROW)

@@ -11,7 +11,7 @@ import bvhrender
 from bvhrender import batch, contacts, figure, overlays
 from bvhrender.options import RenderOptions, parse_color
 
-from conftest import WALK, assert_one_line_error, run_bvhrender
+from conftest import WALK, assert_one_line_error, run_bvhrender, shared_params
 
 SMALL = RenderOptions(width=96, height=72)
 
@@ -238,3 +238,14 @@ def test_overlays_work_on_joint_arrays(walk):
     assert len(rows[rows[:, 11] < 1]) > 20  # trails and the floor mark
     image = bvhrender.onion(joints, count=3, trail=["root"], width=96, height=72)
     assert image.shape == (72, 96, 3)
+
+
+@pytest.mark.parametrize("path", shared_params())
+def test_every_overlay_on_every_corpus_file(path):
+    clip = bvhrender.load(path)
+    scene = bvhrender.prepare(clip, width=96, height=72, contacts=True, trail=["root", str(len(clip.names) - 1)],
+                              trail_length="all", highlight=["0"], highlight_frames="0:1")
+    for k in {0, scene.length // 2, scene.length - 1}:
+        rows = scene.frame(k).tiles[0].rows
+        assert np.isfinite(rows).all() and (rows[:, 11] > 0).all()
+        assert len(rows) >= len(scene.figures[0])
