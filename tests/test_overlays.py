@@ -244,7 +244,7 @@ def test_overlays_work_on_joint_arrays(walk):
 def test_every_overlay_on_every_corpus_file(path):
     clip = bvhrender.load(path)
     scene = bvhrender.prepare(clip, width=96, height=72, contacts=True, trail=["root", str(len(clip.names) - 1)],
-                              trail_length="all", highlight=["0"], highlight_frames="0:1")
+                              highlight=["0"], highlight_frames="0:1")
     for k in {0, scene.length // 2, scene.length - 1}:
         rows = scene.frame(k).tiles[0].rows
         assert np.isfinite(rows).all() and (rows[:, 11] > 0).all()
