@@ -233,6 +233,12 @@ def test_plot_3d_motion_is_a_drop_in(tmp_path):
     _, untitled = decode(tmp_path / "plain.mp4")
     top = slice(0, 12)
     assert np.abs(frames[0][top].astype(int) - untitled[0][top].astype(int)).max() > 100
+    # gt_frames in a second colour, the others as they were
+    bvhrender.plot_3d_motion(str(tmp_path / "gt.mp4"), T2M_CHAINS, walk, "", figsize=(1.6, 1.2), fps=20,
+                             gt_frames=[0, 1])
+    _, gt = decode(tmp_path / "gt.mp4")
+    changed = [int((np.abs(gt[k].astype(int) - untitled[k].astype(int)).max(axis=2) > 40).sum()) for k in (0, 6)]
+    assert changed[0] > 20 and changed[1] < 3, changed  # (the encoder's own noise aside)
     # any tree, not only the presets': joints named by number
     bvhrender.plot_3d_motion(str(tmp_path / "arm.gif"), [[0, 1, 2, 3]], walk[:, [0, 3, 6, 9]], "arm", fps=10)
     assert (tmp_path / "arm.gif").stat().st_size > 0
