@@ -4,7 +4,8 @@ For a real 1,000+-frame capture at 640x480 and 1280x720, interleaved and repeate
 machine is noisy, for the still camera (``fit``) and the moving one (``follow``) side by side:
 frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only (the same frames
 pre-rendered, rgb24 through the same x264 settings), end to end, and the ratio end-to-end /
-encode-only. Then a faithful minimal
+encode-only; and end to end with the overlays ``--trail root --trail feet --contacts`` (still
+camera). Then a faithful minimal
 matplotlib 3-D animation (skipped when matplotlib is missing), the time of a 10-frame clip from
 process start, and peak memory for a 100,000-frame 60-joint synthetic clip.
 
@@ -28,6 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 CAPTURE = ROOT.parent / "shared" / "bvh" / "pymo_emotional_walk_120fps_xyz.bvh"
 FALLBACK = ROOT / "fixtures" / "bvhtoolbox_walk01_sci_e007.bvh"
 SIZES = ((640, 480), (1280, 720))
+OVERLAYS = dict(trail=("root", "feet"), contacts=True)  # the issue's overlay benchmark
 
 
 def render_only(clip, opts, renderer) -> float:
@@ -205,6 +207,9 @@ def main() -> None:
                 r.setdefault(f"{cam} render-only", []).append(render_only(clip, opts, renderer))
                 r.setdefault(f"{cam} encode-only", []).append(encode_only(images[((w, h), cam)], w, h, clip.fps, out))
                 r.setdefault(f"{cam} end-to-end", []).append(end_to_end(clip, opts, renderer, out))
+            opts = RenderOptions(width=w, height=h, camera="fit", **OVERLAYS)
+            r.setdefault("overlays end-to-end", []).append(end_to_end(clip, opts, renderer, out))
+            r.setdefault("overlays render-only", []).append(render_only(clip, opts, renderer))
     del images
     print(f"\nframes/s, median of {repeats} interleaved runs (min-max); encode-only: the same frames, "
           "rendered beforehand, as rgb24 through the same x264:")
@@ -217,6 +222,9 @@ def main() -> None:
             still = [a / b for a, b in zip(r[f"{cam} end-to-end"], r["fit encode-only"])]
             print(f"    {cam + ' e2e/encode-only':22s} {statistics.median(ratio):7.2f}   (of the still frames' "
                   f"encode-only: {statistics.median(still):.2f}; target >= {target})")
+        overlays = [a / b for a, b in zip(r["overlays end-to-end"], r["fit encode-only"])]
+        print(f"    {'overlays/encode-only':22s} {statistics.median(overlays):7.2f}   (target >= 0.85; "
+              "--trail root --trail feet --contacts)")
     renderer.release()
 
     mpl = matplotlib_fps(clip, 640, 480, out)

@@ -31,11 +31,12 @@ _EXPORTS = {
     "Renderer": "gl",
     "RenderStats": "pipeline", "frames": "pipeline", "render": "pipeline",
     "Skeleton": "skeleton",
+    "onion": "onionskin",
 }
 __all__ = [
     "BVHError", "BVHRenderError", "Clip", "InputError", "JointClip", "Motion", "OptionError", "OutputError",
     "ReadOptions", "RenderError", "RenderOptions", "RenderStats", "Renderer", "Samples", "Scene", "Skeleton", "Time",
-    "frames", "from_joints", "load", "loads", "plot_3d_motion", "prepare", "render",
+    "frames", "from_joints", "load", "loads", "onion", "plot_3d_motion", "prepare", "render",
 ]
 
 if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
@@ -45,6 +46,7 @@ if TYPE_CHECKING:  # what the lazy names are, for type checkers and editors
     from .gl import Renderer
     from .joints import JointClip, from_joints
     from .motion import Motion
+    from .onionskin import onion
     from .options import ReadOptions, RenderOptions, Time
     from .pipeline import RenderStats, frames, render
     from .readers import Samples, load

@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import camera, figure, floor, timeline, units
+from . import camera, figure, floor, overlays, timeline, units
 from .errors import OptionError, RenderError
 from .frame import Frame, Stage, Tile
 from .labels import Labels
@@ -126,6 +126,7 @@ class Scene:
         side = figure.sides(self.clips[0].names, self.clips[0].parents)
         front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
         self.views = self._layout(boxes, roots, sizes, front, self._grounds(lowest, sizes))
+        self.additions = overlays.Overlays(self) if overlays.wanted(o) else None  # trails, contacts, ...
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
                               [(v.viewport, v.clips, v.angle if o.views else None) for v in self.views],
                               o.width, o.height, overlay=self.overlay, stamped=o.label, length=self.length,
@@ -183,6 +184,12 @@ class Scene:
         (its up axis, moved by the scene's origin, in the first clip's units): where the frames
         draw them."""
         return self._raw_positions(i, np.asarray(k, np.int64)) - self._origin
+
+    def place(self, i: int, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) in clip ``i``'s file axes and units (targets, say) in the scene's."""
+        turn, scale = self._turns[i], self.scales[i]
+        points = points if scale == 1 else np.asarray(points) * scale
+        return (points if turn is None else points @ turn.T) - self._origin
 
     def _survey(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """One chunked pass over clip ``i``'s output frames: each frame's box (F, 2, 3), the root
@@ -306,6 +313,8 @@ class Scene:
         for s in range(0, len(order), CHUNK):
             chunk = order[s : s + CHUNK]
             rows = [figure.instances(f, self.positions(i, chunk)) for i, f in enumerate(self.figures)]
+            if self.additions is not None:
+                rows = self.additions.add(chunk, rows)
             per_view = []
             for v in self.views:
                 track = v.rig.track
@@ -317,7 +326,8 @@ class Scene:
                 for v, (view_rows, shift) in zip(self.views, per_view):
                     cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
                     centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
-                    tiles.append(Tile(v.viewport, cam, view_rows[j], tuple(centre), v.fade, v.stage))
+                    shown = view_rows[j] if self.additions is None else overlays.visible(view_rows[j])
+                    tiles.append(Tile(v.viewport, cam, shown, tuple(centre), v.fade, v.stage))
                 yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
 
     def frame(self, index: int) -> Frame:

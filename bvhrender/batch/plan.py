@@ -34,6 +34,7 @@ class Job:
     poster: str | None = None  # where its poster goes (``batch --gallery``), beside the output
     describes: bool = False  # up to date: only its details and poster are wanted (``batch --gallery``)
     audio: str | None = None  # its sound track (batch --audio-dir)
+    targets: str | None = None  # --targets-dir: this capture's targets file, where there is one
 
     @property
     def sequence(self) -> bool:
@@ -126,10 +127,11 @@ def _size(path: str) -> int:
 
 
 def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, pattern: str = dataset.DEFAULT_GLOB,
-         shard: tuple[int, int] | None = None, posters: bool = False) -> Plan:
+         shard: tuple[int, int] | None = None, posters: bool = False,
+         targets_dir: str | os.PathLike | None = None) -> Plan:
     """The plan for shard ``shard`` (K, N) of the files under ``in_dir`` (all with None), each
-    job with a poster beside its output when ``posters``. Reads only: nothing is written or
-    removed."""
+    job with a poster beside its output when ``posters`` and its targets from ``targets_dir``
+    (``a/b.bvh``: ``a/b.npy`` there, if it exists). Reads only: nothing is written or removed."""
     relatives = _captures(in_dir, out_dir, pattern)
     inputs, outputs = _Places(), _Places()
     targets: dict[PurePosixPath, Path] = {}  # a video, or a sequence's folder
@@ -170,7 +172,9 @@ def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, patter
             failed.append(failure(source, output.path, f"its poster {poster_of(rel)!r} would replace the input "
                                                        f"{replaced!r}"))
         else:
-            jobs.append(Job(source, output.path, _size(source), poster_of(rel) if posters else None))
+            aims = None if targets_dir is None else Path(targets_dir, rel).with_suffix(".npy")
+            jobs.append(Job(source, output.path, _size(source), poster_of(rel) if posters else None,
+                            targets=os.fspath(aims) if aims and aims.is_file() else None))
     jobs.sort(key=lambda job: (-job.size, os.fsencode(job.input)))
     return Plan(jobs, failed, inputs, outputs)
 

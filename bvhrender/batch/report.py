@@ -42,6 +42,8 @@ class Record:
     camera: str | None = None
     poster: str | None = None
     caption: str | None = None
+    contacts: dict | None = None  # with --contacts: the foot-skating measures (contacts.Contacts.summary); only
+    # then in the report
     warning: str | None = None  # something amiss that did not stop the file (a missing sound track)
 
     def carried(self, earlier: Mapping[str, Any]) -> Record:
@@ -123,7 +125,8 @@ def write_report(path: str | os.PathLike, records: list[Record], summary: Summar
     says where that folder is from its own (``"root"``) and each file's output and poster
     relative to it (``"rel_output"``, ``"rel_poster"``), so the folder can be moved."""
     doc: dict[str, Any] = {"summary": {**asdict(summary), "frames_per_second": round(summary.fps, 3)},
-                           "files": [asdict(r) for r in records]}
+                           "files": [{k: v for k, v in asdict(r).items() if v is not None or k != "contacts"}
+                                     for r in records]}
     if root is not None:
         doc["root"] = _relative(root, os.path.dirname(os.path.abspath(path)))
         for entry in doc["files"]:

@@ -60,6 +60,27 @@ PICTURE: list[Spec] = [
     (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,
                        help="Multisampling on top of the built-in anti-aliasing (slow on CPUs).")),
 ]
+OVERLAYS: list[Spec] = [
+    (("--contacts",), dict(is_flag=True, default=False,
+                           help="Planted feet coloured and marked on the floor, sliding ones as skating "
+                                "(batch --report: the foot-skating measures too).")),
+    (("--trail",), dict(multiple=True, metavar="root|feet|hands|JOINT[,JOINT...]",
+                        help="A fading path of past positions: the root's on the floor, others in 3-D; repeatable.")),
+    (("--trail-length",), dict(type=params.SPAN, default="1s", show_default=True,
+                               help="How far back trails reach: frames (30), seconds (1s) or all.")),
+    (("--highlight",), dict(multiple=True, metavar="JOINT[,JOINT...]",
+                            help="Joints (names or indices) and their bones in the highlight colour; repeatable.")),
+    (("--highlight-frames",), dict(type=params.RANGES, default=None, metavar="START:END[,...]",
+                                   help="The whole figure in the highlight colour on these half-open ranges of the "
+                                        "capture: frames (0:20,150:196) or times (0s:1.5s).")),
+    (("--highlight-color",), dict(type=params.COLOR, default=_DEFAULTS.highlight_color, show_default=True,
+                                  help="The highlight colour (#rrggbb or a name).")),
+    (("--targets",), dict(type=click.Path(dir_okay=False), default=None, metavar="FILE.npy",
+                          help="Target points drawn as markers: (K, 3), or per frame (F, K, 3) with NaN rows for "
+                               "none, in the clip's file units.")),
+    (("--targets-path",), dict(is_flag=True, default=False, help="Join the targets with a line.")),
+]
+PICTURE += OVERLAYS
 VIDEO: list[Spec] = [
     (("--crf",), dict(type=click.IntRange(0, 51), default=_DEFAULTS.crf, show_default=True,
                       help="H.264 quality: lower is better and larger.")),

@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 from ..errors import OptionError
-from ..options import STYLES, Time, parse_color, parse_floor, parse_size, parse_views
+from ..options import STYLES, Time, frame_ranges, parse_color, parse_floor, parse_size, parse_views
 
 # Library field -> command-line flag, where they differ by more than "--" and dashes.
 FLAGS = {"width": "--size", "height": "--size", "size": "--size", "background": "--bg",
@@ -64,6 +64,28 @@ class FloorType(_LibraryType):
 
     def parse(self, text: str) -> str | float:
         return parse_floor(text)
+class SpanType(_LibraryType):
+    """A time (``30`` frames, ``1s``) or ``all``."""
+
+    name = "time|all"
+
+    def parse(self, text: str) -> Time | str:
+        if text.strip().lower() == "all":
+            return "all"
+        length = Time.parse(text, "trail_length")
+        if length.amount == 0:
+            raise OptionError("trail_length", "must be longer than 0 (or 'all')")
+        return length
+
+
+class RangesType(_LibraryType):
+    """Half-open ranges ``0:20,150:196`` (frames) or ``0s:1.5s`` (seconds), kept as text."""
+
+    name = "ranges"
+
+    def parse(self, text: str) -> str:
+        frame_ranges(text)
+        return text
 
 
 class SizeType(_LibraryType):
@@ -166,6 +188,8 @@ class DeviceType(_LibraryType):
 TIME = TimeType()
 FLOOR = FloorType()
 OFFSET = OffsetType()
+SPAN = SpanType()
+RANGES = RangesType()
 SIZE = SizeType()
 COLOR = ColorType()
 FRAME_LIST = FrameListType()
