@@ -111,6 +111,10 @@ class Clip:
         them (``blend``)."""
         return self._world_of(np.asarray(values, np.float64), transforms=False)
 
+    def transforms_from(self, values: np.ndarray) -> np.ndarray:
+        """World transforms (F, N, 4, 4) of channel values (F, C), as ``positions_from``."""
+        return self._world_of(np.asarray(values, np.float64), transforms=True)
+
     def _world(self, frames: slice | np.ndarray | None, transforms: bool) -> np.ndarray:
         values = self.frames if frames is None else self.frames[frames]
         if values.ndim == 1:

@@ -8,12 +8,13 @@ labels. Coordinates are the scene's: the up axis is +Y or +Z, lengths in file un
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from .camera import Camera
 
-ROW = 12  # float32s per capsule instance: a.xyz, radius, b.xyz, depth bias, r, g, b, 1
+ROW = 12  # float32s per capsule instance: a.xyz, radius, b.xyz, depth bias, r, g, b, 1 (0: shadow only)
 
 
 @dataclass(frozen=True)
@@ -30,10 +31,22 @@ class Stage:
 
 
 @dataclass(frozen=True, eq=False)
+class BodyPose:
+    """A skinned body in one frame: its mesh (``body.model.BodyMesh``, made once per skeleton),
+    the bone transforms of a whole chunk of frames as dual quaternions (K, N, 8) float32 (one
+    array shared by the chunk's frames, so the renderer uploads it once) and this frame's row."""
+
+    mesh: Any
+    bones: np.ndarray
+    row: int
+
+
+@dataclass(frozen=True, eq=False)
 class Tile:
     """One view in the frame: where it sits (x, y from the top, width, height, in pixels), its
     camera, its capsule rows (M, ROW) float32 sorted back to front, the floor point where the
-    fog is thinnest and the fog's radius there, and its stage."""
+    fog is thinnest and the fog's radius there, its stage, and its skinned bodies (whose
+    shadows and footprint come from capsule rows that draw nothing: alpha 0)."""
 
     viewport: tuple[int, int, int, int]
     camera: Camera
@@ -41,6 +54,7 @@ class Tile:
     centre: tuple[float, float, float]
     fade: float
     stage: Stage
+    bodies: tuple[BodyPose, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,13 +15,14 @@ import numbers
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
+from os import PathLike, fspath
 from typing import Any
 
 import numpy as np
 
 from .errors import OptionError
 
-STYLES = ("bones", "points", "sticks", "points+sticks")
+STYLES = ("bones", "points", "sticks", "points+sticks", "body")
 CAMERAS = ("fit", "follow", "fixed")
 VIEWS = ("front", "side", "top")
 UPS = ("auto", "y", "z")
@@ -201,6 +202,7 @@ class RenderOptions(_Options):
     crf: int = 23
     preset: str = "veryfast"
     layout: str = "side"  # several clips: side by side or overlaid in one scene
+    texture: str | None = None  # an image wrapped around the body (style "body")
 
     def __post_init__(self) -> None:
         set_ = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731 - frozen
@@ -230,6 +232,12 @@ class RenderOptions(_Options):
         parse_color(self.background, "background")
         parse_color(self.color, "color")
         set_("label", _flag("label", self.label))
+        if self.texture is not None:
+            if not isinstance(self.texture, (str, PathLike)) or not str(self.texture):
+                raise OptionError("texture", f"must be an image file's path, got {self.texture!r}")
+            if self.style != "body":
+                raise OptionError("texture", f"wraps an image around the body: it needs style 'body', not {self.style!r}")
+            set_("texture", fspath(self.texture))
 
 
 @dataclass(frozen=True)

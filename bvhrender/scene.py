@@ -22,10 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from . import camera, figure, timeline
+from . import body, camera, figure, timeline
 from .clip import Clip, load
 from .errors import OptionError, RenderError
-from .frame import Frame, Stage, Tile
+from .frame import BodyPose, Frame, Stage, Tile
 from .labels import Labels
 from .options import MAX_FPS, MIN_FPS, ReadOptions, RenderOptions, build, parse_color
 
@@ -123,14 +123,27 @@ class Scene:
         """Each clip's capsules, sized by its figure: left and right tinted, or overlaid in the
         palette's colours (the first clip in ``color``)."""
         o = self.options
-        self.figures, self.colors = [], []
+        self.figures, self.colors, self.bodies = [], [], []
+        texture = body.load_texture(o.texture) if o.texture else None
         for i, c in enumerate(self.clips):
             side = figure.sides(c.names, c.parents)
+            side = np.zeros_like(side) if self.overlay else side
             color = parse_color(o.color if i == 0 or not self.overlay else _PALETTE[(i - 1) % len(_PALETTE)])
-            self.figures.append(figure.build_figure(c.parents, c.is_end_site,
-                                                    np.zeros_like(side) if self.overlay else side,
-                                                    first[i], o.style, sizes[i], color))
+            if o.style == "body":
+                self.bodies.append(body.for_clip(c, self._to_scene(i), self.upv, side, color, texture))
+                self.figures.append(self.bodies[-1].figure)
+            else:
+                self.figures.append(figure.build_figure(c.parents, c.is_end_site, side, first[i], o.style,
+                                                        sizes[i], color))
             self.colors.append(color)
+
+    def _to_scene(self, i: int) -> np.ndarray:
+        """(4, 4): clip ``i``'s file axes to the scene's (its up-axis turn, then the origin shift)."""
+        m = np.eye(4)
+        if self._turns[i] is not None:
+            m[:3, :3] = self._turns[i]
+        m[:3, 3] = -self._origin
+        return m
 
     # -- made once -----------------------------------------------------------------------------
     def _raw_positions(self, i: int, k: np.ndarray) -> np.ndarray:
@@ -138,6 +151,11 @@ class Scene:
         before, weight = clock.sources(k)
         pos = clip.world_positions(before) if not clock.resampled else clip.positions_from(clip.blend(before, weight))
         return pos if turn is None else pos @ turn.T
+
+    def _bones(self, i: int, k: np.ndarray) -> np.ndarray:
+        """Clip ``i``'s body's bone transforms (K, N, 8) at output frames ``k`` (``body.Body.bones``)."""
+        clock = self.timelines[i]
+        return self.bodies[i].bones(body.transforms(self.clips[i], *clock.sources(k), clock.resampled))
 
     def positions(self, i: int, k: Sequence[int] | np.ndarray) -> np.ndarray:
         """World positions (K, N, 3) of clip ``i`` at output frames ``k``, in the scene's axes
@@ -213,6 +231,7 @@ class Scene:
         for s in range(0, len(order), CHUNK):
             chunk = order[s : s + CHUNK]
             rows = [figure.instances(f, self.positions(i, chunk)) for i, f in enumerate(self.figures)]
+            bones = [self._bones(i, chunk) for i in range(len(self.bodies))]
             per_view = []
             for v in self.views:
                 track = v.rig.track
@@ -224,7 +243,8 @@ class Scene:
                 for v, (view_rows, shift) in zip(self.views, per_view):
                     cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
                     centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
-                    tiles.append(Tile(v.viewport, cam, view_rows[j], tuple(centre), v.fade, v.stage))
+                    poses = tuple(BodyPose(self.bodies[i].mesh, bones[i], j) for i in v.clips) if bones else ()
+                    tiles.append(Tile(v.viewport, cam, view_rows[j], tuple(centre), v.fade, v.stage, poses))
                 yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
 
     def frame(self, index: int) -> Frame:

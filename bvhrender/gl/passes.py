@@ -7,7 +7,8 @@ bound, inside the scissor box it is given.
 - shadows: one instanced draw of soft quads on the floor, each writing the cached floor darkened,
   MIN-blended so the darkest wins and overlaps never darken twice;
 - figure: one instanced draw of ray-cast capsule impostors sorted back to front, exact depth,
-  anti-aliased edges from the distance to the silhouette (no multisampling needed);
+  anti-aliased edges from the distance to the silhouette (no multisampling needed), after the
+  tile's skinned bodies (``body.BodyPass``), if any;
 - label: one small texture each.
 
 (The yuv420p conversion's program lives here too; ``readback`` draws it.)
@@ -23,6 +24,7 @@ import numpy as np
 from .. import yuv
 from ..errors import RenderError
 from ..frame import ROW, Label, Tile
+from .body import BodyPass
 
 # Soft shadows straight down: parts higher than SHADOW_HEIGHT x figure size cast none, and a
 # shadow reaches further from its capsule the higher it is (shaders/shadow_reach.glsl).
@@ -105,16 +107,19 @@ class Passes:
         shadow = self.programs["shadow"]
         shadow["u_shadow"] = (SHADOW_HEIGHT, SHADOW_SPREAD, SHADOW_BASE)
         shadow["u_strength"] = SHADOW_STRENGTH
-        self.programs["impostor"]["u_light"] = tuple(LIGHT)
+        self.bodies = BodyPass(ctx, self._program)
+        for p in (self.programs["impostor"], self.bodies.mesh, self.bodies.fins):
+            p["u_light"] = tuple(LIGHT)
         self._capacity = 0
         self._instances = None
         self._instance_vaos: dict = {}
         self._label_tex = None
         self._figure_key: tuple | None = None  # the camera and stage the figure uniforms hold
 
-    def _program(self, vert: str, frag: str, defines: dict[str, str] | None = None):
+    def _program(self, vert: str, frag: str, defines: dict[str, str] | None = None, *, geometry: str | None = None):
         try:
-            return self.ctx.program(vertex_shader=shader_source(vert), fragment_shader=shader_source(frag, defines))
+            return self.ctx.program(vertex_shader=shader_source(vert), fragment_shader=shader_source(frag, defines),
+                                    geometry_shader=shader_source(geometry) if geometry else None)
         except Exception as e:
             raise RenderError(f"shader {vert}/{frag} does not compile: {' '.join(str(e).split())}") from None
 
@@ -220,6 +225,12 @@ class Passes:
         ctx.enable(gl.DEPTH_TEST)
         ctx.depth_func = "<"
         ctx.blend_equation = gl.FUNC_ADD
+        if t.bodies:
+            self.bodies.draw(t, t.camera.view(), t.camera.projection())
+            if not t.rows[:, 11].any():  # nothing but the bodies' shadow casters
+                ctx.scissor = None
+                return
+            ctx.enable(gl.BLEND)
         ctx.blend_func = gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA, gl.ONE, gl.ONE_MINUS_SRC_ALPHA
         self._instance_vaos["impostor"].render(gl.TRIANGLE_STRIP, vertices=4, instances=n)
         ctx.disable(gl.BLEND)
@@ -248,10 +259,11 @@ class Passes:
         p["u_near"] = cam.near
         p["u_min_px"] = stage.min_px
         p["u_depth"] = (proj[2, 2], proj[2, 3])
-        p["u_up_cam"] = tuple(view[:3, :3] @ np.asarray(stage.up, float))
-        p["u_bg"] = tuple(stage.background)
         dist = float(np.linalg.norm(cam.target - cam.eye))
-        p["u_fog"] = (dist, dist + 2.5 * stage.size)
+        for q in (p, self.bodies.mesh, self.bodies.fins):  # shading.glsl's
+            q["u_up_cam"] = tuple(view[:3, :3] @ np.asarray(stage.up, float))
+            q["u_bg"] = tuple(stage.background)
+            q["u_fog"] = (dist, dist + 2.5 * stage.size)
 
     def label(self, lab: Label, rect: tuple[int, int, int, int]) -> None:
         """One label's text, drop shadow first, blended over the frame inside ``rect``."""

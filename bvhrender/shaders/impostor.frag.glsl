@@ -4,16 +4,14 @@
 uniform vec2 u_proj;
 uniform vec4 u_viewport;
 uniform vec2 u_depth;        // P[2][2], P[2][3]: camera z to clip z
-uniform vec3 u_light;        // towards the key light, camera space
-uniform vec3 u_up_cam;       // world up in camera space
-uniform vec3 u_bg;
-uniform vec2 u_fog;          // distance where depth haze starts, and where it is full
 flat in vec3 v_a;
 flat in vec3 v_b;
 flat in float v_r;
 flat in float v_bias;
 flat in vec3 v_color;
 out vec4 f_color;
+
+#include "shading.glsl"
 
 // Nearest hit of the ray t * rd with the capsule, or -1.
 float hit_capsule(vec3 rd, vec3 a, vec3 b, float r) {
@@ -69,15 +67,7 @@ void main() {
         n = normalize(p - c);
     }
 
-    // Key light, a hemisphere fill (sky above, floor bounce below) and a small highlight.
-    float diffuse = max(dot(n, u_light), 0.0);
-    float hemi = 0.5 + 0.5 * dot(n, u_up_cam);
-    vec3 h = normalize(u_light - rd);
-    float spec = pow(max(dot(n, h), 0.0), 40.0);
-    vec3 col = v_color * (0.22 + 0.18 * hemi + 0.68 * diffuse) + 0.12 * spec;
-    float haze = smoothstep(u_fog.x, u_fog.y, -p.z) * 0.35;  // far parts recede
-    col = mix(col, u_bg, haze);
-    f_color = vec4(col, coverage);
+    f_color = vec4(shade(v_color, n, rd, p), coverage);
 
     float z = p.z + v_bias;
     float ndc_z = (u_depth.x * z + u_depth.y) / -z;

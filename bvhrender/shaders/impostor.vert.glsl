@@ -9,7 +9,7 @@ uniform float u_near;
 uniform float u_min_px;      // no capsule is drawn thinner than this radius in pixels
 in vec4 in_a;                // a.xyz, radius
 in vec4 in_b;                // b.xyz, depth bias
-in vec4 in_color;
+in vec4 in_color;            // rgb, and 0 for a shape that only casts a shadow (a body's)
 flat out vec3 v_a;
 flat out vec3 v_b;
 flat out float v_r;
@@ -32,7 +32,7 @@ void main() {
     v_bias = in_b.w;
     v_color = in_color.rgb;
     float za = -a.z - r, zb = -b.z - r;                      // nearest depth of each end
-    if (min(za, zb) < u_near) {                              // crosses the near plane: skip
+    if (min(za, zb) < u_near || in_color.a <= 0.0) {          // crosses the near plane, or casts only a shadow
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }
