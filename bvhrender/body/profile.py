@@ -21,15 +21,15 @@ import numpy as np
 from ..figure import CENTRE, LEFT, RIGHT
 
 FOLD = 0.07  # a subtree smaller than this (x height) is folded into its parent
-BLEND = 0.02  # smooth-union radius (x height): how softly capsules merge at joints
+BLEND = 0.02  # smooth-union radius (x height) where capsules meet at a right angle: how soft the joint
 
 # role: (radius at the joint, radius at the far end, thickness front to back as a share of width)
 ROLES = {
-    "pelvis": (0.070, 0.064, 0.72),
+    "pelvis": (0.064, 0.052, 0.72),
     "spine": (0.068, 0.074, 0.68),
     "chest": (0.078, 0.072, 0.66),
-    "neck": (0.032, 0.030, 1.0),
-    "head": (0.058, 0.058, 0.92),
+    "neck": (0.030, 0.027, 1.0),
+    "head": (0.054, 0.054, 1.0),
     "clavicle": (0.040, 0.036, 1.0),
     "upperarm": (0.032, 0.026, 1.0),
     "forearm": (0.026, 0.019, 1.0),
@@ -40,6 +40,7 @@ ROLES = {
 }
 UNIFORM = 0.035  # tube radius (x height) for rigs without usable names
 _LUMPS = ("hand", "foot", "head")  # roles that reach over their folded subtrees
+_MEETS = ("pelvis", "clavicle", "upperarm", "forearm", "thigh", "shin", "neck")  # end as the next part starts
 _DEFAULT_REACH = {"hand": 0.09, "foot": 0.12, "head": 0.13}  # (x height) for a bare joint
 
 # (role, pattern) tried in order on a name without its namespace and side words.
@@ -80,7 +81,10 @@ def role_of(name: str, side: int) -> str | None:
 class Primitives:
     """P tapered capsules ``a -> b`` with radii ``r0 -> r1``; each squashed along ``flat``
     (a unit axis times 1/thickness - 1, or zero), owned by joint ``owner`` and reaching towards
-    point ``toward`` (the child, the tip of a folded subtree, or the owner itself)."""
+    point ``toward`` (the child, the tip of a folded subtree, or the owner itself), and merged
+    into the ones before it over ``blend`` (the smooth union's radius: wide where it meets the
+    bone before it at an angle, and small where it carries straight on, which a wide blend
+    would swell into a knob)."""
 
     a: np.ndarray  # (P, 3)
     b: np.ndarray  # (P, 3)
@@ -89,7 +93,7 @@ class Primitives:
     flat: np.ndarray  # (P, 3)
     owner: np.ndarray  # (P,) int64
     toward: np.ndarray  # (P,) int64
-    blend: float  # smooth-union radius
+    blend: np.ndarray  # (P,)
 
     def __len__(self) -> int:
         return len(self.a)
@@ -169,18 +173,23 @@ def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, u
         flat = np.zeros(3) if front is None or thickness >= 1 else front * (1 / thickness - 1)
         rows.append((a, b, r0, r1, flat, j, toward))
 
+    taper = _tapers(parents, bind, role_list if human else [None] * n, folded)
     for j in np.flatnonzero(~folded):
         role = role_list[j] if human else None
         r0, r1, thick = ROLES[role] if role in ROLES else (0, 0, 1.0)
         r0, r1 = (r0 * height, r1 * height) if role in ROLES else (uniform, uniform)
         p = bind[j]
         if role == "head":
-            _head(add, j, p, bind, parents, sub[j], height, r0, up)
+            _head(add, j, p, bind, parents, sub[j], height, up)
             continue
         far_ends = [c for c in kids[j] if not folded[c]]
         lump_ends = [c for c in kids[j] if folded[c]] if role in _LUMPS or not human else []
         for c in far_ends:
-            add(j, c, p, bind[c], r0, r1, thick)
+            t0, t1 = taper[c]
+            end = r0 + t1 * (r1 - r0)
+            if t1 >= 1 and role in _MEETS and role_list[c] in ROLES and role_list[c] != "head":
+                end = min(end, ROLES[role_list[c]][0] * height)  # into the next part without a bulge
+            add(j, c, p, bind[c], r0 + t0 * (r1 - r0), end, thick)
         for c in lump_ends:
             pts = bind[sub[c]]
             tip = sub[c][int(np.argmax(np.linalg.norm(pts - p, axis=1)))]
@@ -194,8 +203,35 @@ def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, u
         root = int(np.flatnonzero(parents < 0)[0])
         rows = [(bind[root], bind[root], 0.1 * height, 0.1 * height, np.zeros(3), root, root)]
     a, b, r0, r1, flat, owner, toward = (np.array(x) for x in zip(*rows))
+    # the bone into each capsule's joint, against the capsule's own direction
+    into = np.array([_unit(bind[j] - bind[parents[j]]) if parents[j] >= 0 else np.zeros(3) for j in owner])
+    bend = 1 - np.einsum("pk,pk->p", into, (b - a) / np.linalg.norm(b - a, axis=1, keepdims=True))
+    blend = BLEND * height * np.clip(2 * bend, 0.1, 1.0)
     return Primitives(a.astype(float), b.astype(float), r0.astype(float), r1.astype(float), flat.astype(float),
-                      owner.astype(np.int64), toward.astype(np.int64), BLEND * height)
+                      owner.astype(np.int64), toward.astype(np.int64), blend)
+
+
+def _tapers(parents: np.ndarray, bind: np.ndarray, role_list, folded: np.ndarray) -> np.ndarray:
+    """(N, 2): where the bone into each joint starts and ends along its run of bones of one role
+    (0 to 1), so a thigh of two bones (MakeHuman's upperleg01, upperleg02) tapers once, not twice."""
+    n = len(parents)
+    length = np.array([np.linalg.norm(bind[i] - bind[parents[i]]) if parents[i] >= 0 else 0.0 for i in range(n)])
+    start = np.zeros(n)  # the run's length up to the bone into i
+    grows = np.zeros(n, bool)  # the bone into i continues its parent's run
+    for i in range(n):
+        p = parents[i]
+        if p >= 0 and parents[p] >= 0 and role_list[p] == role_list[parents[p]] and not folded[i]:
+            grows[i] = True
+            start[i] = start[p] + length[p]
+    total = start + length
+    for i in range(n - 1, -1, -1):  # the run's whole length, carried back up
+        if grows[i] and not folded[i]:
+            total[parents[i]] = max(total[parents[i]], total[i])
+    for i in range(n):
+        if grows[i]:
+            total[i] = max(total[i], total[parents[i]])
+    span = np.maximum(total, 1e-12)
+    return np.stack([start / span, (start + length) / span], axis=1)
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -203,14 +239,13 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / norm if norm > 1e-12 else np.array([0.0, 1.0, 0.0])
 
 
-def _head(add, j, p, bind, parents, subtree, height, radius, up) -> None:
-    """An ellipsoid from the head joint up along the neck (or the up axis) to the top of the head
-    (the farthest of its folded points along that line, or a typical head's height)."""
+def _head(add, j, p, bind, parents, subtree, height, up) -> None:
+    """An egg from the head joint up along the neck (or the up axis) to the top of the head (the
+    farthest of its folded points along that line, within a typical head's proportions)."""
     d = _unit(p - bind[parents[j]]) if parents[j] >= 0 else up
     along = (bind[subtree] - p) @ d
-    reach = float(along.max())
-    if reach < 0.6 * _DEFAULT_REACH["head"] * height:
-        reach = _DEFAULT_REACH["head"] * height
-    r = min(radius, 0.45 * reach)
-    add(j, subtree[int(np.argmax(along))], p + d * (0.5 * reach - 0.45 * r), p + d * (0.5 * reach + 0.45 * r),
-        r, r * 0.97, 1.0)
+    reach = float(np.clip(along.max(), 0.6 * _DEFAULT_REACH["head"] * height, 1.3 * _DEFAULT_REACH["head"] * height))
+    r = min(ROLES["head"][0] * height, 0.42 * reach)
+    half = max(0.5 * reach - r, 0.0) + 0.1 * r  # a little taller than wide
+    centre = p + d * 0.55 * reach
+    add(j, subtree[int(np.argmax(along))], centre - d * half, centre + d * half, 0.96 * r, r, 1.0)

@@ -46,15 +46,15 @@ def field(prims: Primitives, points: np.ndarray) -> np.ndarray:
     d = distances(prims, points)
     out = d[:, 0]
     for i in range(1, d.shape[1]):
-        out = smooth_min(out, d[:, i], prims.blend)
+        out = smooth_min(out, d[:, i], prims.blend[i])
     return out
 
 
 def _grid(prims: Primitives, cell: float) -> tuple[np.ndarray, np.ndarray]:
     """The field sampled on a grid around the body (+inf far outside): values (X, Y, Z), origin."""
     rmax = np.maximum(prims.r0, prims.r1)[:, None] * (1 + np.linalg.norm(prims.flat, axis=1))[:, None]
-    lo_p = np.minimum(prims.a, prims.b) - rmax - prims.blend
-    hi_p = np.maximum(prims.a, prims.b) + rmax + prims.blend
+    lo_p = np.minimum(prims.a, prims.b) - rmax - prims.blend[:, None]
+    hi_p = np.maximum(prims.a, prims.b) + rmax + prims.blend[:, None]
     origin = lo_p.min(axis=0) - 2 * cell
     shape = np.ceil((hi_p.max(axis=0) + 2 * cell - origin) / cell).astype(int) + 1
     values = np.full(tuple(shape), _FAR)
@@ -66,14 +66,14 @@ def _grid(prims: Primitives, cell: float) -> tuple[np.ndarray, np.ndarray]:
         d = distances(_one(prims, i), pts)[:, 0].reshape(hi - lo)
         block = values[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
         values[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] = np.where(
-            block >= _FAR, d, smooth_min(np.minimum(block, _FAR / 2), d, prims.blend))
+            block >= _FAR, d, smooth_min(np.minimum(block, _FAR / 2), d, prims.blend[i]))
     return values, origin
 
 
 def _one(prims: Primitives, i: int) -> Primitives:
     s = slice(i, i + 1)
     return Primitives(prims.a[s], prims.b[s], prims.r0[s], prims.r1[s], prims.flat[s], prims.owner[s], prims.toward[s],
-                      prims.blend)
+                      prims.blend[s])
 
 
 # the 12 edges of a unit cell as pairs of corner numbers (corner = x + 2y + 4z)
