@@ -12,26 +12,28 @@ import numpy as np
 
 from .profile import Primitives
 
-CELLS = 110  # grid cells along the body's largest extent
+CELLS = 72  # grid cells along the body's largest extent
 _FAR = 1e30
 
 
-def distances(prims: Primitives, points: np.ndarray) -> np.ndarray:
+def distances(prims: Primitives, points: np.ndarray, near: np.ndarray | None = None) -> np.ndarray:
     """Signed distance (approximate for tapered and squashed capsules) from each of ``points``
-    (M, 3) to each capsule: (M, P), negative inside."""
-    ab = prims.b - prims.a  # (P, 3)
-    ab2 = np.maximum(np.einsum("pk,pk->p", ab, ab), 1e-30)
-    rel = points[:, None, :] - prims.a[None]  # (M, P, 3)
-    t = np.clip(np.einsum("mpk,pk->mp", rel, ab) / ab2, 0.0, 1.0)
+    (M, 3) to each capsule, (M, P), negative inside; or only to capsules ``near`` (M, K), (M, K)."""
+    pick = (lambda x: x[None]) if near is None else (lambda x: x[near])
+    a, ab, flat = pick(prims.a), pick(prims.b - prims.a), pick(prims.flat)
+    ab2 = np.maximum(np.einsum("...k,...k->...", ab, ab), 1e-30)
+    rel = points[:, None, :] - a
+    t = np.clip(np.einsum("...k,...k->...", rel, ab) / ab2, 0.0, 1.0)
     q = rel - t[..., None] * ab
-    q = q + np.einsum("mpk,pk->mp", q, prims.flat)[..., None] * (prims.flat / _length(prims.flat))[None]
-    return np.linalg.norm(q, axis=2) - (prims.r0 + t * (prims.r1 - prims.r0))
+    # q's component along the squash axis grows by |flat|: q + (q.f) f / |f|
+    q = q + np.einsum("...k,...k->...", q, flat)[..., None] * (flat / _length(flat))
+    r0, r1 = pick(prims.r0), pick(prims.r1)
+    return np.linalg.norm(q, axis=-1) - (r0 + t * (r1 - r0))
 
 
 def _length(v: np.ndarray) -> np.ndarray:
-    """|v| (1 for zero rows): q + (q.f) f / |f| scales
-    q's component along the axis by 1 + |f|."""
-    n = np.linalg.norm(v, axis=1, keepdims=True)
+    """|v| along the last axis, kept as an axis (1 for zero rows)."""
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
     return np.where(n > 0, n, 1.0)
 
 
@@ -41,12 +43,14 @@ def smooth_min(a: np.ndarray, b: np.ndarray, k: float) -> np.ndarray:
     return b + (a - b) * h - k * h * (1.0 - h)
 
 
-def field(prims: Primitives, points: np.ndarray) -> np.ndarray:
-    """The body's signed distance at ``points`` (M, 3): every capsule smoothly united."""
-    d = distances(prims, points)
+def field(prims: Primitives, points: np.ndarray, near: np.ndarray | None = None) -> np.ndarray:
+    """The body's signed distance at ``points`` (M, 3): the capsules smoothly united in their
+    order, all of them or only each point's ``near`` ones (M, K), in increasing order."""
+    d = distances(prims, points, near)
+    blend = prims.blend[None] if near is None else prims.blend[near]
     out = d[:, 0]
     for i in range(1, d.shape[1]):
-        out = smooth_min(out, d[:, i], prims.blend[i])
+        out = smooth_min(out, d[:, i], blend[:, i])
     return out
 
 
@@ -63,17 +67,11 @@ def _grid(prims: Primitives, cell: float) -> tuple[np.ndarray, np.ndarray]:
         hi = np.ceil((hi_p[i] - origin) / cell).astype(int) + 1
         axes = [origin[k] + cell * np.arange(lo[k], hi[k]) for k in range(3)]
         pts = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        d = distances(_one(prims, i), pts)[:, 0].reshape(hi - lo)
+        d = distances(prims, pts, np.full((len(pts), 1), i))[:, 0].reshape(hi - lo)
         block = values[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
         values[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]] = np.where(
             block >= _FAR, d, smooth_min(np.minimum(block, _FAR / 2), d, prims.blend[i]))
     return values, origin
-
-
-def _one(prims: Primitives, i: int) -> Primitives:
-    s = slice(i, i + 1)
-    return Primitives(prims.a[s], prims.b[s], prims.r0[s], prims.r1[s], prims.flat[s], prims.owner[s], prims.toward[s],
-                      prims.blend[s])
 
 
 # the 12 edges of a unit cell as pairs of corner numbers (corner = x + 2y + 4z)
@@ -131,10 +129,15 @@ def surface_nets(values: np.ndarray, origin: np.ndarray, cell: float) -> tuple[n
     return vertices, np.concatenate([tri_a, tri_b])
 
 
-def gradient(prims: Primitives, points: np.ndarray, step: float) -> np.ndarray:
-    """The field's gradient at ``points`` by central differences (M, 3)."""
-    offsets = np.eye(3) * step
-    return np.stack([(field(prims, points + o) - field(prims, points - o)) / (2 * step) for o in offsets], axis=1)
+_TETRA = np.array([[1, -1, -1], [-1, -1, 1], [-1, 1, -1], [1, 1, 1]], float)
+NEAR = 6  # capsules that can shape the surface at one vertex: the nearest few
+
+
+def sample(prims: Primitives, points: np.ndarray, step: float, near: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The field (M,) and its gradient (M, 3) at ``points`` from four samples ``step`` away on a
+    tetrahedron's corners (their mean is the value, to second order)."""
+    f = np.stack([field(prims, points + step * k, near) for k in _TETRA], axis=1)  # (M, 4)
+    return f.mean(axis=1), f @ _TETRA / (4 * step)
 
 
 def polygonise(prims: Primitives, cells: int = CELLS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -143,11 +146,11 @@ def polygonise(prims: Primitives, cells: int = CELLS) -> tuple[np.ndarray, np.nd
     cell = span / cells
     values, origin = _grid(prims, cell)
     vertices, triangles = surface_nets(values, origin, cell)
+    near = np.sort(np.argsort(distances(prims, vertices), axis=1)[:, :NEAR], axis=1)
     for _ in range(2):  # onto the surface: a Newton step along the gradient
-        g = gradient(prims, vertices, 0.25 * cell)
-        f = field(prims, vertices)
+        f, g = sample(prims, vertices, 0.25 * cell, near)
         step = f[:, None] * g / np.maximum(np.einsum("vk,vk->v", g, g), 1e-12)[:, None]
         vertices = vertices - np.clip(step, -cell, cell)
-    g = gradient(prims, vertices, 0.25 * cell)
+    _, g = sample(prims, vertices, 0.25 * cell, near)
     normals = g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-12)
     return vertices, normals, triangles

@@ -1,5 +1,9 @@
 """The body pass: skinned meshes (``frame.BodyPose``), then their silhouettes' anti-aliasing fins.
 
+Each body is skinned once a frame into a buffer by transform feedback (body_skin.vert.glsl),
+which its faces and its fins (body.geom.glsl) then both read: the fins' geometry shader sees
+every edge, and skinning there again would cost four times the vertices.
+
 Each mesh's buffers are made once and kept for the last few meshes drawn (a render draws one
 per clip; a batch of one rig keeps meeting the same cached mesh); a chunk of frames' bone transforms goes up as one float texture, and each
 frame only says which row it is. Per frame that is two draw calls per body and no per-vertex
@@ -25,10 +29,11 @@ class BodyPass:
         import moderngl
 
         self.ctx, self.gl = ctx, moderngl
+        self.skin = program("body_skin.vert.glsl", None, varyings=("out_position", "out_normal"))
         self.mesh = program("body.vert.glsl", "body.frag.glsl")
         self.fins = program("body.vert.glsl", "body.frag.glsl", geometry="body.geom.glsl")
+        self.skin["u_bones"] = 0
         for p in (self.mesh, self.fins):
-            p["u_bones"] = 0
             p["u_texture"] = 1
         self._meshes: OrderedDict = OrderedDict()  # id(mesh) -> (mesh, vaos, texture, GL objects)
         self._bones = None  # the texture of the chunk last uploaded
@@ -41,15 +46,18 @@ class BodyPass:
             self._meshes.move_to_end(id(mesh))
             return got[1:]
         ctx = self.ctx
-        data = np.concatenate([mesh.vertices, mesh.normals, mesh.uvs, mesh.colors, mesh.joints, mesh.weights],
+        data = np.concatenate([mesh.vertices, mesh.normals, mesh.joints, mesh.weights, mesh.uvs, mesh.colors],
                               axis=1).astype(np.float32)
         vbo = ctx.buffer(np.ascontiguousarray(data).tobytes())
-        layout = [(vbo, "3f 3f 3f 3f 4f 4f", "in_position", "in_normal", "in_uv", "in_color", "in_joints",
-                   "in_weights")]
+        skinned = ctx.buffer(reserve=len(mesh.vertices) * 6 * 4)
+        layout = [(skinned, "3f 3f", "in_position", "in_normal"), (vbo, "56x 3f 3f", "in_uv", "in_color")]
         faces = ctx.buffer(np.ascontiguousarray(mesh.triangles, np.uint32).tobytes())
         edges = ctx.buffer(np.ascontiguousarray(mesh.edges, np.uint32).tobytes())
         vaos = (ctx.vertex_array(self.mesh, layout, faces, index_element_size=4),
-                ctx.vertex_array(self.fins, layout, edges, index_element_size=4))
+                ctx.vertex_array(self.fins, layout, edges, index_element_size=4),
+                ctx.vertex_array(self.skin, [(vbo, "3f 3f 4f 4f 24x", "in_position", "in_normal", "in_joints",
+                                              "in_weights")]),
+                skinned)
         texture = None
         if mesh.texture is not None:
             h, w = mesh.texture.shape[:2]
@@ -81,10 +89,12 @@ class BodyPass:
         from .passes import matrix_bytes
 
         gl, ctx = self.gl, self.ctx
+        self.skin["u_view"].write(matrix_bytes(view))
         for p in (self.mesh, self.fins):
-            p["u_view"].write(matrix_bytes(view))
             p["u_proj"].write(matrix_bytes(proj))
         self.fins["u_viewport"] = tuple(float(v) for v in t.viewport)
+        for pose in t.bodies:
+            self._skin(pose)
         ctx.enable(gl.DEPTH_TEST | gl.CULL_FACE)
         ctx.disable(gl.BLEND)
         ctx.front_face = "cw"  # the projection flips Y, and with it the winding on screen
@@ -103,12 +113,17 @@ class BodyPass:
         ctx.depth_func = "<"
         ctx.disable(gl.BLEND)
 
-    def _draw(self, pose: BodyPose, which: int) -> None:
-        (vaos, texture, _) = self._buffers(pose.mesh)
+    def _skin(self, pose: BodyPose) -> None:
+        """The pose's vertices and normals, skinned, into the mesh's buffer of them."""
+        vaos, _, _ = self._buffers(pose.mesh)
         self._upload(pose.bones)
         self._bones.use(0)
+        self.skin["u_row"] = pose.row
+        vaos[2].transform(vaos[3], self.gl.POINTS, vertices=len(pose.mesh.vertices))
+
+    def _draw(self, pose: BodyPose, which: int) -> None:
+        vaos, texture, _ = self._buffers(pose.mesh)
         program = (self.mesh, self.fins)[which]
-        program["u_row"] = pose.row
         program["u_textured"] = texture is not None
         if texture is not None:
             texture.use(1)

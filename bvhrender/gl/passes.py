@@ -116,10 +116,14 @@ class Passes:
         self._label_tex = None
         self._figure_key: tuple | None = None  # the camera and stage the figure uniforms hold
 
-    def _program(self, vert: str, frag: str, defines: dict[str, str] | None = None, *, geometry: str | None = None):
+    def _program(self, vert: str, frag: str | None, defines: dict[str, str] | None = None, *,
+                 geometry: str | None = None, varyings: tuple[str, ...] = ()):
+        """A program from shader files; ``frag`` None with ``varyings``: transform feedback."""
         try:
-            return self.ctx.program(vertex_shader=shader_source(vert), fragment_shader=shader_source(frag, defines),
-                                    geometry_shader=shader_source(geometry) if geometry else None)
+            return self.ctx.program(vertex_shader=shader_source(vert),
+                                    fragment_shader=shader_source(frag, defines) if frag else None,
+                                    geometry_shader=shader_source(geometry) if geometry else None,
+                                    varyings=varyings)
         except Exception as e:
             raise RenderError(f"shader {vert}/{frag} does not compile: {' '.join(str(e).split())}") from None
 

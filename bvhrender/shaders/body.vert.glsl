@@ -1,51 +1,24 @@
 #version 330
-// Dual-quaternion skinning: each vertex of the bind-pose mesh moves by the blend of its (up
-// to) four joints' rigid transforms, read for this frame from a float texture that holds a
-// whole chunk of frames (row u_row: texel 2j the rotation of joint j, 2j+1 its dual part).
-// Blending dual quaternions keeps a limb's volume through a deep bend, where blending
-// matrices would pinch it.
-uniform sampler2D u_bones;
-uniform int u_row;
-uniform mat4 u_view;
+// The skinned body's vertices (body_skin.vert.glsl made them, in camera space) projected, with
+// their texture coordinates and colours, for its faces and, through body.geom.glsl, its fins.
 uniform mat4 u_proj;
 in vec3 in_position;
 in vec3 in_normal;
 in vec3 in_uv;
 in vec3 in_color;
-in vec4 in_joints;
-in vec4 in_weights;
 out Surface {
     vec3 pos;                // camera space
     vec3 normal;
     vec3 uv;
     vec3 color;
-    float edge;              // pixels outside the silhouette (the edge pass's fins); < 0 inside
+    float edge;              // pixels outside the silhouette (the fins'); < 0 on the faces
 } vs;
 
 void main() {
-    ivec4 j = ivec4(in_joints + 0.5);
-    vec4 r0 = texelFetch(u_bones, ivec2(2 * j.x, u_row), 0);
-    vec4 real = in_weights.x * r0;
-    vec4 dual = in_weights.x * texelFetch(u_bones, ivec2(2 * j.x + 1, u_row), 0);
-    for (int k = 1; k < 4; ++k) {
-        if (in_weights[k] <= 0.0) continue;
-        vec4 r = texelFetch(u_bones, ivec2(2 * j[k], u_row), 0);
-        float w = dot(r, r0) < 0.0 ? -in_weights[k] : in_weights[k];   // the same hemisphere
-        real += w * r;
-        dual += w * texelFetch(u_bones, ivec2(2 * j[k] + 1, u_row), 0);
-    }
-    float len = length(real);
-    real /= len;
-    dual /= len;
-    vec3 p = in_position;
-    p += 2.0 * cross(real.xyz, cross(real.xyz, p) + real.w * p);
-    p += 2.0 * (real.w * dual.xyz - dual.w * real.xyz + cross(real.xyz, dual.xyz));
-    vec3 n = in_normal + 2.0 * cross(real.xyz, cross(real.xyz, in_normal) + real.w * in_normal);
-    vec4 cam = u_view * vec4(p, 1.0);
-    vs.pos = cam.xyz;
-    vs.normal = mat3(u_view) * n;
+    vs.pos = in_position;
+    vs.normal = in_normal;
     vs.uv = in_uv;
     vs.color = in_color;
     vs.edge = -1.0;
-    gl_Position = u_proj * cam;
+    gl_Position = u_proj * vec4(in_position, 1.0);
 }
