@@ -3,7 +3,8 @@
 For a real 1,000+-frame capture at 640x480 and 1280x720, interleaved and repeated because the
 machine is noisy: frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only
 (the same frames pre-rendered, rgb24 through the same x264 settings), end to end, the ratio
-end-to-end / encode-only, and end to end with ``--camera follow``. Then a faithful minimal
+end-to-end / encode-only, end to end with ``--camera follow``, and the skinned ``--style body``
+(render-only, end to end, and its ratio to the same encode-only). Then a faithful minimal
 matplotlib 3-D animation (skipped when matplotlib is missing), the time of a 10-frame clip from
 process start, and peak memory for a 100,000-frame 60-joint synthetic clip.
 
@@ -204,6 +205,8 @@ def main() -> None:
             r.setdefault("end-to-end", []).append(end_to_end(clip, opts, renderer, out))
             r.setdefault("follow end-to-end", []).append(end_to_end(clip, opts.replace(camera="follow"), renderer, out))
             r.setdefault("follow render-only", []).append(render_only(clip, opts.replace(camera="follow"), renderer))
+            r.setdefault("body render-only", []).append(render_only(clip, opts.replace(style="body"), renderer))
+            r.setdefault("body end-to-end", []).append(end_to_end(clip, opts.replace(style="body"), renderer, out))
     del images
     print(f"\nframes/s, median of {repeats} interleaved runs (min-max):")
     for (w, h), r in results.items():
@@ -214,6 +217,8 @@ def main() -> None:
         follow = [a / b for a, b in zip(r["follow end-to-end"], r["encode-only"])]
         print(f"    {'ratio e2e/encode':20s} {statistics.median(ratios):7.2f}   (target >= 0.85)")
         print(f"    {'ratio follow/encode':20s} {statistics.median(follow):7.2f}")
+        body = [a / b for a, b in zip(r["body end-to-end"], r["encode-only"])]
+        print(f"    {'ratio body/encode':20s} {statistics.median(body):7.2f}   (target >= 0.75)")
     renderer.release()
 
     mpl = matplotlib_fps(clip, 640, 480, out)
