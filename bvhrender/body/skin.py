@@ -108,25 +108,26 @@ def silhouette_edges(triangles: np.ndarray) -> np.ndarray:
     """(E, 4) uint32 ``(o1, v0, v1, o2)`` for every edge two triangles share, ``o1`` opposite it
     in the triangle ``(v0, v1, o1)`` and ``o2`` in ``(v1, v0, o2)``: lines-with-adjacency, from
     which a geometry shader sees where the surface turns from facing the camera to facing away.
-    Edges not shared by exactly two triangles are left out."""
+    Where more than two triangles meet at an edge (surface nets pinch thin parts so), each one
+    running one way is paired with one running the other; an edge with no partner is left out."""
     tri = np.asarray(triangles, np.int64)
     v0 = tri.reshape(-1)
     v1 = np.roll(tri, -1, axis=1).reshape(-1)
     opp = np.roll(tri, -2, axis=1).reshape(-1)
     n = int(tri.max()) + 1 if len(tri) else 1
-    key = v0 * n + v1
-    order = np.argsort(key)
-    skey = key[order]
-    dup = np.zeros(len(skey), bool)
-    dup[1:] |= skey[1:] == skey[:-1]
-    dup[:-1] |= skey[:-1] == skey[1:]
-    single = order[~dup]  # directed edges used once
-    single_keys = key[single]
-    forward = single[v0[single] < v1[single]]
-    back_key = v1[forward] * n + v0[forward]
-    pos = np.searchsorted(single_keys, back_key, sorter=np.argsort(single_keys))
-    sorted_single = single[np.argsort(single_keys)]
-    pos = np.minimum(pos, len(sorted_single) - 1)
-    found = key[sorted_single[pos]] == back_key
-    f, b = forward[found], sorted_single[pos[found]]
+    fwd, bwd = np.flatnonzero(v0 < v1), np.flatnonzero(v0 > v1)
+
+    def ranked(edges, key):
+        """The edges sorted by key, with each one's rank among those of equal key folded in."""
+        order = np.argsort(key, kind="stable")
+        k = key[order]
+        first = np.r_[0, np.flatnonzero(np.diff(k)) + 1]
+        rank = np.arange(len(k)) - np.repeat(first, np.diff(np.r_[first, len(k)]))
+        return edges[order], k * 64 + np.minimum(rank, 63)
+
+    f, kf = ranked(fwd, v0[fwd] * n + v1[fwd])
+    b, kb = ranked(bwd, v1[bwd] * n + v0[bwd])
+    pos = np.minimum(np.searchsorted(kb, kf), max(len(kb) - 1, 0))
+    found = (kb[pos] == kf) if len(kb) else np.zeros(len(kf), bool)
+    f, b = f[found], b[pos[found]]
     return np.stack([opp[f], v0[f], v1[f], opp[b]], axis=1).astype(np.uint32)

@@ -22,7 +22,7 @@ Spec = tuple[tuple[str, ...], dict[str, Any]]
 PICTURE: list[Spec] = [
     (("--style",), dict(type=click.Choice(STYLES), default=_DEFAULTS.style, show_default=True,
                         help="bones: shaded capsules and joints; points: a sphere per joint; "
-                             "sticks: a line per bone.")),
+                             "sticks: a line per bone; body: a smooth skinned figure.")),
     (("--size",), dict(type=params.SIZE, default=f"{_DEFAULTS.width}x{_DEFAULTS.height}", show_default=True,
                        help="Frame size WIDTHxHEIGHT in pixels.")),
     (("--fps",), dict(type=float, default=None,
@@ -44,6 +44,8 @@ PICTURE: list[Spec] = [
                                   help="Background colour (#rrggbb or a name).")),
     (("--color",), dict(type=params.COLOR, default=_DEFAULTS.color, show_default=True,
                         help="Skeleton colour (#rrggbb or a name).")),
+    (("--texture",), dict(type=click.Path(dir_okay=False), default=None,
+                          help="An image (PNG, JPEG) wrapped around each limb of --style body.")),
     (("--label/--no-label",), dict(default=_DEFAULTS.label, show_default=True,
                                    help="Draw the clip name and frame/time on the frames.")),
     (("--msaa",), dict(type=click.Choice(["0", "2", "4", "8"]), default=str(_DEFAULTS.msaa), show_default=True,

@@ -1,0 +1,311 @@
+"""``--style body``: the mesh a skeleton gets (closed, one piece, weights that sum to one, fingers
+and faces folded away), the transforms that pose it (dual quaternions; swing transforms for
+joint positions), and real renders: every corpus file, one connected silhouette in rest and
+bent poses, a bent knee as thick as the leg around it, textures."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+import bvhrender
+from bvhrender import body, figure
+from bvhrender.body import pose, profile
+from bvhrender.kinematics import euler_to_matrix
+
+from conftest import CHAIN, WALK, ZOMBIE, assert_one_line_error, run_bvhrender, shared_params
+
+W, H = 160, 120
+LIGHT = dict(color="white", background="black")  # white bodies on black: every shade stands out
+
+
+def make_body(clip, color=(0.9, 0.9, 0.85), texture=None) -> body.Body:
+    up = np.eye(3)[1 if clip.up_axis() == "y" else 2]
+    return body.for_clip(clip, np.eye(4), up, figure.sides(clip.names, clip.parents), color, texture)
+
+
+def components(labels_of: np.ndarray) -> int:
+    """How many 8-connected regions a boolean image has."""
+    seen = np.zeros_like(labels_of)
+    count = 0
+    for start in zip(*np.nonzero(labels_of)):
+        if seen[start]:
+            continue
+        count += 1
+        stack = [start]
+        seen[start] = True
+        while stack:
+            y, x = stack.pop()
+            for ny, nx in ((y + dy, x + dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)):
+                if 0 <= ny < seen.shape[0] and 0 <= nx < seen.shape[1] and labels_of[ny, nx] and not seen[ny, nx]:
+                    seen[ny, nx] = True
+                    stack.append((ny, nx))
+    return count
+
+
+def mesh_pieces(triangles: np.ndarray, n: int) -> int:
+    parent = np.arange(n)
+
+    def find(x):
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for a, b, c in triangles:
+        for u, v in ((a, b), (b, c)):
+            ru, rv = find(u), find(v)
+            if ru != rv:
+                parent[ru] = rv
+    return len({find(i) for i in range(n)})
+
+
+@pytest.mark.parametrize("path", [WALK, ZOMBIE, CHAIN], ids=["walk", "zombie", "chain"])
+def test_mesh_is_closed_one_piece_and_weights_sum_to_one(path):
+    clip = bvhrender.load(path)
+    mesh = make_body(clip).mesh
+    assert 2 * len(mesh.edges) == 3 * len(mesh.triangles)  # every edge between exactly two triangles
+    assert mesh_pieces(mesh.triangles, len(mesh.vertices)) == 1
+    assert (mesh.weights >= 0).all()
+    np.testing.assert_allclose(mesh.weights.sum(axis=1), 1.0, atol=1e-6)
+    assert ((mesh.joints >= 0) & (mesh.joints < len(clip.names))).all()
+    np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-4)
+    # the normals point out: away from the bone each vertex mostly follows
+    rest = clip.rest_positions()
+    main = mesh.joints[np.arange(len(mesh.joints)), mesh.weights.argmax(axis=1)].astype(int)
+    assert (np.einsum("vk,vk->v", mesh.vertices - rest[main], mesh.normals) > 0).mean() > 0.9
+
+
+def test_weights_fall_across_a_joint():
+    """Along the leg, the thigh's weight falls from one to none around the knee, never jumping."""
+    clip = bvhrender.load(WALK)
+    mesh = make_body(clip).mesh
+    rest = clip.rest_positions()
+    hip, knee, ankle = (clip.skeleton.index(n) for n in ("LeftUpLeg", "LeftLeg", "LeftFoot"))
+    w_thigh = np.where(mesh.joints == hip, mesh.weights, 0).sum(axis=1)
+    axis = rest[ankle] - rest[hip]
+    t = (mesh.vertices - rest[hip]) @ axis / (axis @ axis)
+    radial = np.linalg.norm(mesh.vertices - rest[hip] - np.outer(t, axis), axis=1)
+    leg = (radial < 0.1 * np.linalg.norm(axis)) & (t > 0.15) & (t < 0.9)
+    k = ((rest[knee] - rest[hip]) @ axis) / (axis @ axis)
+    assert w_thigh[leg & (t < k - 0.15)].min() > 0.95
+    assert w_thigh[leg & (t > k + 0.1)].max() < 0.05
+    middle = leg & (np.abs(t - k) < 0.03)
+    assert 0.2 < w_thigh[middle].mean() < 0.8
+
+
+def test_roles_from_the_names_exporters_use():
+    cases = {"LeftUpLeg": "thigh", "thigh.L": "thigh", "upperleg01.R": "thigh", "LeftHip": "thigh",
+             "rShin": "shin", "LeftLeg": "shin", "LoArm_L": "forearm", "lShldr": "upperarm",
+             "upper_arm.R": "upperarm", "Hips": "pelvis", "LHipJoint": "pelvis", "Spine1": "spine",
+             "Chest2": "chest", "neck01": "neck", "Head": "head", "RightHandIndex1": "finger",
+             "LeftToeBase": "toe", "jaw": "face", "Root": "pelvis", "LowerBack": "spine"}
+    for name, role in cases.items():
+        side = figure.side_of(name)
+        assert profile.role_of(name, side) == role, name
+    assert profile.role_of("child1", 0) is None
+
+
+def test_small_parts_fold_into_hands_feet_and_heads():
+    """The zombie's fingers, jaw, tongue and eyes get no capsules; its hands, feet and head do."""
+    clip = bvhrender.load(ZOMBIE)
+    prims = make_body(clip).figure
+    owners = {clip.names[j] for j in prims.a}
+    assert {"Hand_L", "Hand_R", "Foot_L", "Foot_R", "Head"} <= owners
+    assert not {n for n in owners if any(w in n for w in ("Index", "Thumb", "Jaw", "Tongue", "Eye", "Toe"))}
+
+
+def test_a_rig_without_names_gets_even_tubes():
+    clip = bvhrender.load(CHAIN)
+    bind = body.bind_world(clip)[:, :3, 3]
+    prims = profile.primitives(clip.names, clip.parents, bind, figure.sides(clip.names, clip.parents),
+                               np.array([0.0, 1.0, 0.0]))
+    assert len(prims) == 3 and np.ptp(prims.r0) == 0 and np.ptp(prims.r1) == 0
+    assert (prims.flat == 0).all()
+
+
+def test_dual_quaternions_move_points_as_their_matrices_do():
+    rng = np.random.default_rng(1)
+    m = np.tile(np.eye(4), (50, 1, 1))
+    m[:, :3, :3] = euler_to_matrix("ZXY", rng.uniform(-180, 180, (50, 3)))
+    m[:, :3, 3] = rng.normal(size=(50, 3)) * 10
+    dq = pose.dual_quaternions(m).astype(np.float64)
+    r, d = dq[:, :4], dq[:, 4:]
+    p = rng.normal(size=(50, 3))
+    # the vertex shader's formula (body_skin.vert.glsl)
+    moved = p + 2 * np.cross(r[:, :3], np.cross(r[:, :3], p) + r[:, 3:] * p)
+    moved += 2 * (r[:, 3:] * d[:, :3] - d[:, 3:] * r[:, :3] + np.cross(r[:, :3], d[:, :3]))
+    np.testing.assert_allclose(moved, np.einsum("nkl,nl->nk", m[:, :3, :3], p) + m[:, :3, 3], atol=1e-4)
+
+
+def test_swing_transforms_pose_a_skeleton_from_its_positions_alone(walk):
+    """From FK positions only: each joint sits where it is, each bone points where it points,
+    and the rotation differs from the capture's own by at most a twist about the bone."""
+    frames = np.arange(0, len(walk), 7)
+    positions = walk.world_positions(frames)
+    rest = walk.rest_positions()
+    t = pose.swing_transforms(walk.parents, rest, positions)
+    rot = t[..., :3, :3]
+    np.testing.assert_allclose(rot @ rot.transpose(0, 1, 3, 2), np.broadcast_to(np.eye(3), rot.shape), atol=1e-9)
+    np.testing.assert_allclose(np.linalg.det(rot), 1.0, atol=1e-9)
+    np.testing.assert_allclose(np.einsum("fnkl,nl->fnk", rot, rest) + t[..., :3, 3], positions, atol=1e-9)
+    true = walk.world_transforms(frames)[..., :3, :3]
+    for j in range(len(walk.names)):
+        kids = np.flatnonzero(walk.parents == j)
+        if len(kids) != 1:
+            continue
+        c = kids[0]
+        bone = rest[c] - rest[j]
+        if np.linalg.norm(bone) < 1e-6:
+            continue
+        np.testing.assert_allclose(np.einsum("fkl,l->fk", rot[:, j], bone), positions[:, c] - positions[:, j],
+                                   atol=1e-6)
+        # the capture's rotation undone leaves a turn about the bone only
+        rel = np.einsum("flk,flm->fkm", true[:, j], rot[:, j])
+        unit = bone / np.linalg.norm(bone)
+        np.testing.assert_allclose(np.einsum("fkl,l->fk", rel, unit), np.broadcast_to(unit, (len(frames), 3)),
+                                   atol=1e-6)
+
+
+def test_swing_transforms_take_the_least_turn():
+    """A straight chain bending in one plane: no joint twists about its bone."""
+    parents = np.array([-1, 0, 1])
+    rest = np.array([[0.0, 0, 0], [0, 1, 0], [0, 2, 0]])
+    a = np.radians(60)
+    bent = np.array([[[0.0, 0, 0], [0, 1, 0], [np.sin(a), 1 + np.cos(a), 0]]])
+    t = pose.swing_transforms(parents, rest, bent)
+    np.testing.assert_allclose(t[0, 0, :3, :3], np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(t[0, 1, :3, 2], [0, 0, 1], atol=1e-12)  # turned about z only
+
+
+def silhouette(renderer, frame) -> np.ndarray:
+    """Where the bodies of ``frame`` cover the floor: the frame against the same frame without
+    them (render white bodies on black, ``LIGHT``, so the darkest shade stands out)."""
+    renderer.draw(frame)
+    image = renderer.rgb().astype(int)
+    bare = dataclasses.replace(frame, tiles=tuple(dataclasses.replace(t, bodies=()) for t in frame.tiles))
+    renderer.draw(bare)
+    return np.abs(image - renderer.rgb()).max(axis=2) > 8
+
+
+@pytest.mark.parametrize("path", shared_params())
+def test_every_corpus_file_renders_as_one_body(path, renderer):
+    scene = bvhrender.prepare(path, width=W, height=H, style="body", **LIGHT)
+    mask = silhouette(renderer, scene.frame(scene.length // 2))
+    assert mask.sum() > 30
+    assert components(mask) == 1
+
+
+@pytest.mark.parametrize("path, frames", [(WALK, (0, 25, 50, 75)), (ZOMBIE, (0, 20)), (CHAIN, (0, 60))],
+                         ids=["walk", "zombie", "chain"])
+def test_silhouette_is_one_region_in_rest_and_bent_poses(path, frames, renderer):
+    scene = bvhrender.prepare(path, width=W, height=H, style="body", **LIGHT)
+    rest = make_body(scene.clips[0])
+    for k in frames:
+        assert components(silhouette(renderer, scene.frame(k))) == 1, k
+    # and in the bind pose itself: every bone at its bind transform
+    frame = scene.frame(0)
+    still = np.broadcast_to(rest.bones(body.bind_world(scene.clips[0])[None]), (1,) + frame.tiles[0].bodies[0].bones.shape[1:])
+    tile = frame.tiles[0]
+    posed = dataclasses.replace(tile.bodies[0], bones=np.ascontiguousarray(still), row=0)
+    mask = silhouette(renderer, dataclasses.replace(frame, tiles=(dataclasses.replace(tile, bodies=(posed,)),)))
+    assert components(mask) == 1
+
+
+def _widths_across(mask: np.ndarray, point: np.ndarray, direction: np.ndarray) -> float:
+    """The mask's run through ``point`` across ``direction`` (pixels), a quarter pixel at a time."""
+    normal = np.array([-direction[1], direction[0]]) / np.linalg.norm(direction)
+    steps = np.arange(-200, 200) * 0.25
+    pts = np.round(point[None] + steps[:, None] * normal[None]).astype(int)
+    inside = (pts[:, 0] >= 0) & (pts[:, 0] < mask.shape[1]) & (pts[:, 1] >= 0) & (pts[:, 1] < mask.shape[0])
+    hit = np.zeros(len(steps), bool)
+    hit[inside] = mask[pts[inside, 1], pts[inside, 0]]
+    centre = len(steps) // 2
+    if not hit[centre]:
+        return 0.0
+    lo = centre - np.argmin(hit[centre::-1])
+    hi = centre + np.argmin(hit[centre:])
+    return (hi - lo) * 0.25
+
+
+def test_a_bent_knee_keeps_the_legs_thickness(renderer):
+    """The walk's deepest left-knee bend, seen square to the bend: the leg's width across the
+    knee is within 25% of its width just above and below it (no pinch, no balloon)."""
+    clip = bvhrender.load(WALK)
+    hip, knee, ankle = (clip.skeleton.index(n) for n in ("LeftUpLeg", "LeftLeg", "LeftFoot"))
+    pos = clip.world_positions()
+    u, v = pos[:, hip] - pos[:, knee], pos[:, ankle] - pos[:, knee]
+    angle = np.degrees(np.arccos(np.einsum("fk,fk->f", u, v) / np.linalg.norm(u, axis=1) / np.linalg.norm(v, axis=1)))
+    k = int(np.argmin(angle))
+    assert 180 - angle[k] > 45  # a real bend
+    normal = np.cross(u[k], v[k])
+    best = None
+    for azimuth in range(0, 360, 15):  # the camera most square to the bend
+        scene = bvhrender.prepare(clip, width=320, height=320, style="body", camera="fixed", azimuth=azimuth,
+                                  elevation=0.0, start=k, end=k + 1, color="#808080")
+        cam = scene.frame(0).tiles[0].camera
+        look = (cam.target - cam.eye) / np.linalg.norm(cam.target - cam.eye)
+        score = abs(look @ normal) / np.linalg.norm(normal)
+        if best is None or score > best[0]:
+            best = (score, scene)
+    scene = best[1]
+    frame = scene.frame(0)
+    renderer.draw(frame)
+    image = renderer.rgb().astype(int)
+    leg = (image[:, :, 2] - image[:, :, 0] > 25) & silhouette(renderer, frame)  # the left side's cool tint
+    px = frame.tiles[0].camera.project(scene.positions(0, [0])[0, [hip, knee, ankle]], 320, 320)[:, :2]
+    h, kn, a = px
+    near = [_widths_across(leg, kn + f * (h - kn), h - kn) for f in (0.3, 0.35)]
+    near += [_widths_across(leg, kn + f * (a - kn), a - kn) for f in (0.3, 0.35)]
+    # across the knee: along the bend's bisector, square to the leg's mean direction there
+    through = (kn - h) / np.linalg.norm(kn - h) + (a - kn) / np.linalg.norm(a - kn)
+    at_knee = _widths_across(leg, kn, through)
+    reference = float(np.mean(near))
+    assert reference > 5
+    assert abs(at_knee / reference - 1) <= 0.25, (at_knee, near)
+
+
+def checker(path, n=8, size=64):
+    y, x = np.mgrid[:size, :size] // (size // n)
+    image = np.where(((x + y) % 2)[..., None] == 0, [230, 40, 40], [40, 40, 230]).astype(np.uint8)
+    iio.imwrite(path, image)
+    return path
+
+
+def test_texture_wraps_an_image_around_the_body(tmp_path, renderer):
+    tex = checker(tmp_path / "checker.png")
+    plain = next(bvhrender.frames(WALK, width=W, height=H, style="body", indices=[50], renderer=renderer))
+    textured = next(bvhrender.frames(WALK, width=W, height=H, style="body", texture=str(tex), indices=[50],
+                                     renderer=renderer))
+    mask = np.abs(plain.astype(int) - textured).max(axis=2) > 40
+    assert mask.sum() > 100
+    body_px = textured[mask].astype(int)
+    # both of the checker's colours show
+    assert ((body_px[:, 0] - body_px[:, 2]) > 40).sum() > 20 and ((body_px[:, 2] - body_px[:, 0]) > 40).sum() > 20
+
+
+def test_texture_errors(tmp_path):
+    out = tmp_path / "a.png"
+    r = run_bvhrender(WALK, "-o", out, "--texture", tmp_path / "nothing.png", "--start", "0", "--end", "1",
+                      "--style", "body")
+    assert "texture" in assert_one_line_error(r, "nothing.png") and not out.exists()
+    (tmp_path / "text.png").write_text("not an image")
+    r = run_bvhrender(WALK, "-o", out, "--texture", tmp_path / "text.png", "--start", "0", "--end", "1",
+                      "--style", "body")
+    assert_one_line_error(r, "text.png")
+    r = run_bvhrender(WALK, "-o", out, "--texture", checker(tmp_path / "c.png"), "--start", "0", "--end", "1")
+    assert_one_line_error(r, "--texture", "body", status=2)
+    assert not out.exists()
+
+
+def test_sheet_shows_points_sticks_and_body(tmp_path):
+    out = tmp_path / "sheet.png"
+    run_bvhrender("sheet", WALK, "-o", out, "--styles", "points,sticks,body", "--frames", "2", "--size", "96x72",
+                  check=True)
+    image = iio.imread(out)
+    third = image.shape[0] // 3
+    rows = [image[i * third : (i + 1) * third].astype(int) for i in range(3)]
+    assert all(np.abs(a - b).max() > 60 for a, b in zip(rows, rows[1:]))
