@@ -203,16 +203,15 @@ def test_every_corpus_file_renders_as_one_body(path, renderer):
                          ids=["walk", "zombie", "chain"])
 def test_silhouette_is_one_region_in_rest_and_bent_poses(path, frames, renderer):
     scene = bvhrender.prepare(path, width=W, height=H, style="body", **LIGHT)
-    rest = make_body(scene.clips[0])
     for k in frames:
         assert components(silhouette(renderer, scene.frame(k))) == 1, k
     # and in the bind pose itself: every bone at its bind transform
     frame = scene.frame(0)
-    still = np.broadcast_to(rest.bones(body.bind_world(scene.clips[0])[None]), (1,) + frame.tiles[0].bodies[0].bones.shape[1:])
     tile = frame.tiles[0]
-    posed = dataclasses.replace(tile.bodies[0], bones=np.ascontiguousarray(still), row=0)
+    still = scene.bodies[0].bones(body.bind_world(scene.clips[0])[None])
+    posed = dataclasses.replace(tile.bodies[0], bones=still, row=0)
     mask = silhouette(renderer, dataclasses.replace(frame, tiles=(dataclasses.replace(tile, bodies=(posed,)),)))
-    assert components(mask) == 1
+    assert mask.sum() > 100 and components(mask) == 1
 
 
 def _widths_across(mask: np.ndarray, point: np.ndarray, direction: np.ndarray) -> float:

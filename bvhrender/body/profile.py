@@ -176,7 +176,7 @@ def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, u
     taper = _tapers(parents, bind, role_list if human else [None] * n, folded)
     for j in np.flatnonzero(~folded):
         role = role_list[j] if human else None
-        r0, r1, thick = ROLES[role] if role in ROLES else (0, 0, 1.0)
+        r0, r1, thick = ROLES.get(role, (0, 0, 1.0))
         r0, r1 = (r0 * height, r1 * height) if role in ROLES else (uniform, uniform)
         p = bind[j]
         if role == "head":

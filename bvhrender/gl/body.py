@@ -5,9 +5,9 @@ which its faces and its fins (body.geom.glsl) then both read: the fins' geometry
 every edge, and skinning there again would cost four times the vertices.
 
 Each mesh's buffers are made once and kept for the last few meshes drawn (a render draws one
-per clip; a batch of one rig keeps meeting the same cached mesh); a chunk of frames' bone transforms goes up as one float texture, and each
-frame only says which row it is. Per frame that is two draw calls per body and no per-vertex
-work outside the vertex shader.
+per clip; a batch of one rig keeps meeting the same cached mesh); a chunk of frames' bone
+transforms goes up as one float texture, and each frame only says which row it is. Per frame
+that is three draw calls per body (skin, faces, fins) and no per-vertex work in Python.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ from collections import OrderedDict
 import numpy as np
 
 from ..frame import BodyPose, Tile
-
 
 _KEEP = 8  # meshes whose buffers stay on the GPU
 
