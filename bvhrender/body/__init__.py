@@ -4,6 +4,7 @@
     surface   their smooth union as a closed mesh (signed distances, surface nets)
     skin      each vertex's joints and weights, texture coordinates, silhouette edges
     pose      per-frame bone transforms: dual quaternions; swing transforms for joint positions
+              (clips of joint arrays have no rotations)
     model     ``Body``: the mesh, the shadow capsules, the transforms in a scene's axes
     texture   reading the image ``--texture`` wraps around the body
 
@@ -14,18 +15,23 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..clip import Clip
 from .model import Body, BodyMesh, bind_pose
+from .pose import swing_transforms
 from .texture import load_texture
 
 __all__ = ["Body", "BodyMesh", "for_clip", "load_texture", "transforms"]
 
 
 def bind_world(clip) -> np.ndarray:
-    """The world transforms (N, 4, 4) of the pose a clip's body is made in (``model.bind_pose``)."""
+    """The world transforms (N, 4, 4) of the pose a clip's body is made in: for BVH the rest pose
+    or the first frame (``model.bind_pose``); for joint positions their rest pose (the first
+    frame's directions, the median bone lengths), unturned."""
     rest = clip.rest_positions()
-    first = clip.world_transforms(np.arange(1))[0]
-    if not bind_pose(rest, first[:, :3, 3], clip.parents):
-        return first
+    if isinstance(clip, Clip):
+        first = clip.world_transforms(np.arange(1))[0]
+        if not bind_pose(rest, first[:, :3, 3], clip.parents):
+            return first
     out = np.tile(np.eye(4), (len(rest), 1, 1))
     out[:, :3, 3] = rest  # every channel zero: no rotation anywhere
     return out
@@ -38,7 +44,9 @@ def for_clip(clip, to_scene: np.ndarray, up: np.ndarray, side: np.ndarray, color
 
 def transforms(clip, before: np.ndarray, weight: np.ndarray, resampled: bool) -> np.ndarray:
     """World transforms (K, N, 4, 4) in the file's axes at frames ``before`` (K,), or, where the
-    output clock falls between frames, ``weight`` of the way to the next (``Clip.blend``)."""
-    if not resampled:
-        return clip.world_transforms(before)
-    return clip.transforms_from(clip.blend(before, weight))
+    output clock falls between frames, ``weight`` of the way to the next (``blend``): the BVH's
+    own, or for joint positions the swing transforms from the rest pose (``pose``)."""
+    if isinstance(clip, Clip):
+        return clip.world_transforms(before) if not resampled else clip.transforms_from(clip.blend(before, weight))
+    positions = clip.world_positions(before) if not resampled else clip.positions_from(clip.blend(before, weight))
+    return swing_transforms(clip.parents, clip.rest_positions(), positions)
