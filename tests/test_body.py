@@ -151,7 +151,7 @@ def test_swing_transforms_pose_a_skeleton_from_its_positions_alone(walk):
     rot = t[..., :3, :3]
     np.testing.assert_allclose(rot @ rot.transpose(0, 1, 3, 2), np.broadcast_to(np.eye(3), rot.shape), atol=1e-9)
     np.testing.assert_allclose(np.linalg.det(rot), 1.0, atol=1e-9)
-    np.testing.assert_allclose(np.einsum("fnkl,nl->fnk", rot, rest) + t[..., :3, 3], positions, atol=1e-9)
+    np.testing.assert_allclose(t[..., :3, 3], positions, atol=1e-12)
     true = walk.world_transforms(frames)[..., :3, :3]
     for j in range(len(walk.names)):
         kids = np.flatnonzero(walk.parents == j)
@@ -308,3 +308,20 @@ def test_sheet_shows_points_sticks_and_body(tmp_path):
     third = image.shape[0] // 3
     rows = [image[i * third : (i + 1) * third].astype(int) for i in range(3)]
     assert all(np.abs(a - b).max() > 60 for a, b in zip(rows, rows[1:]))
+
+
+def test_joint_positions_get_a_body_that_follows_them(walk, renderer):
+    """A clip of joint positions only (the walk's, through its own rig): a body posed by swing
+    transforms, one region, covering nearly what the BVH's own body covers."""
+    from bvhrender import joints, skeletons
+
+    rig = skeletons.Rig("walk", walk.names, tuple(int(p) for p in walk.parents), walk.fps)
+    clip = joints.make(walk.world_positions(), skeleton=rig, fps=walk.fps)
+    masks = []
+    for c in (walk, clip):
+        scene = bvhrender.prepare(c, width=W, height=H, style="body", camera="fixed", azimuth=90.0,
+                                  distance=4.0 * walk.figure_height(), **LIGHT)
+        masks.append(silhouette(renderer, scene.frame(50)))
+    assert components(masks[1]) == 1
+    overlap = (masks[0] & masks[1]).sum() / (masks[0] | masks[1]).sum()
+    assert overlap > 0.7, overlap

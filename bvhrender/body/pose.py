@@ -64,8 +64,10 @@ def swing_transforms(parents: np.ndarray, rest: np.ndarray, positions: np.ndarra
     """World transforms (F, N, 4, 4) for joint positions (F, N, 3) of a skeleton with no
     rotations, relative to its rest pose ``rest`` (N, 3): each joint turns by its parent's
     rotation and then the least further turn that points its bone where its child now is (the
-    best fit over its children where it branches), and sits at its actual position, so a
-    point ``x`` of the rest pose near joint ``j`` goes to ``T[j] @ x``."""
+    best fit over its children where it branches), and sits at its actual position: the
+    transform of the joint's frame, as forward kinematics gives for BVH, whose rest pose has
+    every rotation the identity (so a rest point ``x`` near joint ``j`` goes to
+    ``R[j] (x - rest[j]) + positions[j]``)."""
     parents = np.asarray(parents)
     f, n = positions.shape[:2]
     kids: list[list[int]] = [[] for _ in range(n)]
@@ -88,6 +90,6 @@ def swing_transforms(parents: np.ndarray, rest: np.ndarray, positions: np.ndarra
         rot[:, j] = turn @ base
     out = np.zeros((f, n, 4, 4))
     out[..., :3, :3] = rot
-    out[..., :3, 3] = positions - np.einsum("fnkl,nl->fnk", rot, rest)
+    out[..., :3, 3] = positions
     out[..., 3, 3] = 1.0
     return out
