@@ -325,3 +325,15 @@ def test_joint_positions_get_a_body_that_follows_them(walk, renderer):
     assert components(masks[1]) == 1
     overlap = (masks[0] & masks[1]).sum() / (masks[0] | masks[1]).sum()
     assert overlap > 0.7, overlap
+
+
+def test_a_humanml3d_array_gets_a_body(renderer):
+    """22 SMPL joints in metres, no End Sites, bare wrists and a bare head: a whole body."""
+    from motion_synth import t2m_walk
+
+    clip = bvhrender.from_joints(t2m_walk(60))
+    scene = bvhrender.prepare(clip, width=W, height=H, style="body", **LIGHT)
+    owners = {clip.names[j] for j in scene.bodies[0].figure.a}
+    assert {"left_wrist", "right_wrist", "head", "left_ankle"} <= owners
+    for k in (0, 30):
+        assert components(silhouette(renderer, scene.frame(k))) == 1
