@@ -28,8 +28,8 @@ class BodyPass:
         import moderngl
 
         self.ctx, self.gl = ctx, moderngl
-        self.skin = program("body_skin.vert.glsl", None, varyings=("out_position", "out_normal"))
-        self.mesh = program("body.vert.glsl", "body.frag.glsl")
+        self.skin = program("body_skin.vert.glsl", None, varyings=("out_position", "out_normal", "out_light"))
+        self.mesh = program("body.vert.glsl", "body.frag.glsl")  # the faces
         self.fins = program("body.vert.glsl", "body.frag.glsl", geometry="body.geom.glsl")
         self.skin["u_bones"] = 0
         for p in (self.mesh, self.fins):
@@ -48,8 +48,8 @@ class BodyPass:
         data = np.concatenate([mesh.vertices, mesh.normals, mesh.joints, mesh.weights, mesh.uvs, mesh.colors],
                               axis=1).astype(np.float32)
         vbo = ctx.buffer(np.ascontiguousarray(data).tobytes())
-        skinned = ctx.buffer(reserve=len(mesh.vertices) * 6 * 4)
-        layout = [(skinned, "3f 3f", "in_position", "in_normal"), (vbo, "56x 3f 3f", "in_uv", "in_color")]
+        skinned = ctx.buffer(reserve=len(mesh.vertices) * 9 * 4)
+        layout = [(skinned, "3f 12x 3f", "in_position", "in_light"), (vbo, "56x 3f 3f", "in_uv", "in_color")]
         faces = ctx.buffer(np.ascontiguousarray(mesh.triangles, np.uint32).tobytes())
         edges = ctx.buffer(np.ascontiguousarray(mesh.edges, np.uint32).tobytes())
         vaos = (ctx.vertex_array(self.mesh, layout, faces, index_element_size=4),
@@ -113,7 +113,7 @@ class BodyPass:
         ctx.disable(gl.BLEND)
 
     def _skin(self, pose: BodyPose) -> None:
-        """The pose's vertices and normals, skinned, into the mesh's buffer of them."""
+        """The pose's vertices and normals, skinned and lit, into the mesh's buffer of them."""
         vaos, _, _ = self._buffers(pose.mesh)
         self._upload(pose.bones)
         self._bones.use(0)

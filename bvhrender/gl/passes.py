@@ -108,8 +108,8 @@ class Passes:
         shadow["u_shadow"] = (SHADOW_HEIGHT, SHADOW_SPREAD, SHADOW_BASE)
         shadow["u_strength"] = SHADOW_STRENGTH
         self.bodies = BodyPass(ctx, self._program)
-        for p in (self.programs["impostor"], self.bodies.mesh, self.bodies.fins):
-            p["u_light"] = tuple(LIGHT)
+        self._lit = (self.programs["impostor"], self.bodies.skin, self.bodies.mesh, self.bodies.fins)
+        self._shading({"u_light": tuple(LIGHT)})
         self._capacity = 0
         self._instances = None
         self._instance_vaos: dict = {}
@@ -264,10 +264,15 @@ class Passes:
         p["u_min_px"] = stage.min_px
         p["u_depth"] = (proj[2, 2], proj[2, 3])
         dist = float(np.linalg.norm(cam.target - cam.eye))
-        for q in (p, self.bodies.mesh, self.bodies.fins):  # shading.glsl's
-            q["u_up_cam"] = tuple(view[:3, :3] @ np.asarray(stage.up, float))
-            q["u_bg"] = tuple(stage.background)
-            q["u_fog"] = (dist, dist + 2.5 * stage.size)
+        self._shading({"u_up_cam": tuple(view[:3, :3] @ np.asarray(stage.up, float)),
+                       "u_bg": tuple(stage.background), "u_fog": (dist, dist + 2.5 * stage.size)})
+
+    def _shading(self, values: dict) -> None:
+        """shading.glsl's uniforms, in each program that uses them."""
+        for p in self._lit:
+            for name, value in values.items():
+                if name in p:
+                    p[name] = value
 
     def label(self, lab: Label, rect: tuple[int, int, int, int]) -> None:
         """One label's text, drop shadow first, blended over the frame inside ``rect``."""

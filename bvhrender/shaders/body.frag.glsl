@@ -1,12 +1,13 @@
 #version 330
-// The body's surface, lit like the other styles; its colour from the vertices (the side tints)
-// or from an image wrapped around each limb (u: the angle about the limb, v: along it).
+// The body's surface, lit like the other styles (the light worked out per vertex); its colour
+// from the vertices (the side tints) or from an image wrapped around each limb (u: the angle
+// about the limb, v: along it).
 // Fragments of the edge pass's fins carry their coverage as alpha.
 uniform sampler2D u_texture;
 uniform bool u_textured;
 in Surface {
     vec3 pos;
-    vec3 normal;
+    vec3 light;
     vec3 uv;
     vec3 color;
     float edge;
@@ -16,12 +17,10 @@ out vec4 f_color;
 #include "shading.glsl"
 
 void main() {
-    vec3 n = normalize(fs.normal);
-    vec3 rd = normalize(fs.pos);
     vec3 base = fs.color;
     if (u_textured) {
         float u = atan(fs.uv.y, fs.uv.x) * 0.15915494 + 0.5;   // the angle's seam costs nothing
         base = textureLod(u_texture, vec2(u, fs.uv.z), 0.0).rgb;
     }
-    f_color = vec4(shade(base, n, rd, fs.pos), clamp(0.5 - fs.edge, 0.0, 1.0));
+    f_color = vec4(lit(base, fs.light), clamp(0.5 - fs.edge, 0.0, 1.0));
 }

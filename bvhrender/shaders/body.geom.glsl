@@ -9,14 +9,14 @@ layout(triangle_strip, max_vertices = 4) out;
 uniform vec4 u_viewport;
 in Surface {
     vec3 pos;
-    vec3 normal;
+    vec3 light;
     vec3 uv;
     vec3 color;
     float edge;
 } gs[];
 out Surface {
     vec3 pos;
-    vec3 normal;
+    vec3 light;
     vec3 uv;
     vec3 color;
     float edge;
@@ -32,7 +32,7 @@ void emit(int i, vec2 shift, float edge) {
     vec4 clip = gl_in[i].gl_Position;
     gl_Position = vec4(clip.xy + shift / (0.5 * u_viewport.zw) * clip.w, clip.zw);
     fin.pos = gs[i].pos;
-    fin.normal = gs[i].normal;
+    fin.light = gs[i].light;
     fin.uv = gs[i].uv;
     fin.color = gs[i].color;
     fin.edge = edge;

@@ -3,12 +3,12 @@
 // their texture coordinates and colours, for its faces and, through body.geom.glsl, its fins.
 uniform mat4 u_proj;
 in vec3 in_position;
-in vec3 in_normal;
+in vec3 in_light;
 in vec3 in_uv;
 in vec3 in_color;
 out Surface {
     vec3 pos;                // camera space
-    vec3 normal;
+    vec3 light;              // shading.glsl's lighting()
     vec3 uv;
     vec3 color;
     float edge;              // pixels outside the silhouette (the fins'); < 0 on the faces
@@ -16,7 +16,7 @@ out Surface {
 
 void main() {
     vs.pos = in_position;
-    vs.normal = in_normal;
+    vs.light = in_light;
     vs.uv = in_uv;
     vs.color = in_color;
     vs.edge = -1.0;

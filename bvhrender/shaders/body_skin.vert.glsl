@@ -4,7 +4,8 @@
 // transforms, read for this frame from a float texture that holds a whole chunk of frames
 // (row u_row: texel 2j the rotation of joint j, 2j+1 its dual part). Blending dual
 // quaternions keeps a limb's volume through a deep bend, where blending matrices would pinch
-// it. The body's faces and its silhouette fins then both read the result (body.vert.glsl).
+// it. The light is worked out here too, per vertex (the fragments only put it on their colour).
+// The body's faces and its silhouette fins then both read the result (body.vert.glsl).
 uniform sampler2D u_bones;
 uniform int u_row;
 uniform mat4 u_view;
@@ -14,6 +15,9 @@ in vec4 in_joints;
 in vec4 in_weights;
 out vec3 out_position;       // camera space
 out vec3 out_normal;
+out vec3 out_light;          // shading.glsl's lighting()
+
+#include "shading.glsl"
 
 void main() {
     ivec4 j = ivec4(in_joints + 0.5);
@@ -35,5 +39,6 @@ void main() {
     p += 2.0 * (real.w * dual.xyz - dual.w * real.xyz + cross(real.xyz, dual.xyz));
     vec3 n = in_normal + 2.0 * cross(real.xyz, cross(real.xyz, in_normal) + real.w * in_normal);
     out_position = (u_view * vec4(p, 1.0)).xyz;
-    out_normal = mat3(u_view) * n;
+    out_normal = normalize(mat3(u_view) * n);
+    out_light = lighting(out_normal, normalize(out_position), out_position);
 }
