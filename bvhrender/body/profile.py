@@ -33,10 +33,10 @@ ROLES = {
     "clavicle": (0.040, 0.036, 1.0),
     "upperarm": (0.032, 0.026, 1.0),
     "forearm": (0.027, 0.021, 1.0),
-    "hand": (0.022, 0.018, 0.55),
+    "hand": (0.022, 0.021, 0.55),
     "thigh": (0.052, 0.036, 1.0),
     "shin": (0.036, 0.023, 1.0),
-    "foot": (0.024, 0.019, 1.0),
+    "foot": (0.024, 0.021, 1.0),
 }
 UNIFORM = 0.035  # tube radius (x height) for rigs without usable names
 _LUMPS = ("hand", "foot", "head")  # roles that reach over their folded subtrees

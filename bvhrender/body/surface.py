@@ -12,7 +12,7 @@ import numpy as np
 
 from .profile import Primitives
 
-CELLS = 64  # grid cells along the body's largest extent
+CELLS = 56  # grid cells along the body's largest extent
 _FAR = 1e30
 
 
