@@ -132,7 +132,8 @@ class Scene:
             side = np.zeros_like(side) if self.overlay else side
             color = parse_color(o.color if i == 0 or not self.overlay else _PALETTE[(i - 1) % len(_PALETTE)])
             if o.style == "body":
-                self.bodies.append(body.for_clip(c, self._to_scene(i), self.upv, side, color, texture))
+                up = camera.UP[c.up_axis() if o.up == "auto" else o.up]  # in the file's axes, as the mesh is
+                self.bodies.append(body.for_clip(c, self._to_scene(i), up, side, color, texture))
                 self.figures.append(self.bodies[-1].figure)
             else:
                 self.figures.append(figure.build_figure(c.parents, c.is_end_site, side, first[i], o.style,

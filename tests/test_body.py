@@ -337,3 +337,16 @@ def test_a_humanml3d_array_gets_a_body(renderer):
     assert {"left_wrist", "right_wrist", "head", "left_ankle"} <= owners
     for k in (0, 30):
         assert components(silhouette(renderer, scene.frame(k))) == 1
+
+
+@pytest.mark.parametrize("layout", ["side", "overlay"])
+def test_several_bodies_in_one_render(layout, renderer):
+    """Two captures side by side (each tile its body) or overlaid (both in one): every body whole."""
+    scene = bvhrender.prepare([WALK, ZOMBIE], width=2 * W, height=H, style="body", layout=layout, **LIGHT)
+    frame = scene.frame(20)
+    assert sum(len(t.bodies) for t in frame.tiles) == 2
+    mask = silhouette(renderer, frame)
+    if layout == "side":
+        assert all(components(m) == 1 for m in (mask[:, :W], mask[:, W:]))
+    else:
+        assert 1 <= components(mask) <= 2 and mask.sum() > 100

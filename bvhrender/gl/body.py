@@ -1,13 +1,13 @@
 """The body pass: skinned meshes (``frame.BodyPose``), then their silhouettes' anti-aliasing fins.
 
-Each body is skinned once a frame into a buffer by transform feedback (body_skin.vert.glsl),
-which its faces and its fins (body.geom.glsl) then both read: the fins' geometry shader sees
-every edge, and skinning there again would cost four times the vertices.
+Each body is skinned and lit once a frame into a buffer by transform feedback
+(body_skin.vert.glsl), which its faces and its fins (body.geom.glsl) then both read: the fins'
+geometry shader sees every edge, and skinning there again would cost four times the vertices.
 
 Each mesh's buffers are made once and kept for the last few meshes drawn (a render draws one
 per clip; a batch of one rig keeps meeting the same cached mesh); a chunk of frames' bone
-transforms goes up as one float texture, and each frame only says which row it is. Per frame
-that is three draw calls per body (skin, faces, fins) and no per-vertex work in Python.
+transforms goes up as one float texture per mesh, and each frame only says which row it is.
+Per frame that is three draw calls per body (skin, faces, fins) and no per-vertex work in Python.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from ..frame import BodyPose, Tile
+from ..frame import Tile
 
 _KEEP = 8  # meshes whose buffers stay on the GPU
 
@@ -34,53 +34,17 @@ class BodyPass:
         self.skin["u_bones"] = 0
         for p in (self.mesh, self.fins):
             p["u_texture"] = 1
-        self._meshes: OrderedDict = OrderedDict()  # id(mesh) -> (mesh, vaos, texture, GL objects)
-        self._bones = None  # the texture of the chunk last uploaded
-        self._bones_of = None  # ... and which array it holds (compared by identity)
+        self._meshes: OrderedDict[int, _OnGpu] = OrderedDict()  # by id(mesh), the last used last
 
-    def _buffers(self, mesh):
-        """The mesh's vertex arrays (faces, fins) and texture, made on first sight."""
+    def _on_gpu(self, mesh) -> _OnGpu:
+        """The mesh's buffers, made on first sight."""
         got = self._meshes.get(id(mesh))
-        if got is not None:
-            self._meshes.move_to_end(id(mesh))
-            return got[1:]
-        ctx = self.ctx
-        data = np.concatenate([mesh.vertices, mesh.normals, mesh.joints, mesh.weights, mesh.uvs, mesh.colors],
-                              axis=1).astype(np.float32)
-        vbo = ctx.buffer(np.ascontiguousarray(data).tobytes())
-        skinned = ctx.buffer(reserve=len(mesh.vertices) * 9 * 4)
-        layout = [(skinned, "3f 12x 3f", "in_position", "in_light"), (vbo, "56x 3f 3f", "in_uv", "in_color")]
-        faces = ctx.buffer(np.ascontiguousarray(mesh.triangles, np.uint32).tobytes())
-        edges = ctx.buffer(np.ascontiguousarray(mesh.edges, np.uint32).tobytes())
-        vaos = (ctx.vertex_array(self.mesh, layout, faces, index_element_size=4),
-                ctx.vertex_array(self.fins, layout, edges, index_element_size=4),
-                ctx.vertex_array(self.skin, [(vbo, "3f 3f 4f 4f 24x", "in_position", "in_normal", "in_joints",
-                                              "in_weights")]),
-                skinned)
-        texture = None
-        if mesh.texture is not None:
-            h, w = mesh.texture.shape[:2]
-            texture = ctx.texture((w, h), 4, np.ascontiguousarray(mesh.texture[::-1]).tobytes())
-            texture.filter = (self.gl.LINEAR, self.gl.LINEAR)
-            texture.repeat_x = texture.repeat_y = True
-        got = (mesh, vaos, texture, [vbo, faces, edges, *vaos] + ([texture] if texture else []))
-        self._meshes[id(mesh)] = got  # holding the mesh keeps its id from being reused
-        while len(self._meshes) > _KEEP:
-            _release(self._meshes.popitem(last=False)[1][3])
-        return got[1:]
-
-    def _upload(self, bones: np.ndarray) -> None:
-        """A chunk's dual quaternions (K, N, 8) as a (2N x K) RGBA float texture, unless it is there."""
-        if self._bones_of is bones:
-            return
-        k, n = bones.shape[:2]
-        if self._bones is None or self._bones.size != (2 * n, k):
-            if self._bones is not None:
-                self._bones.release()
-            self._bones = self.ctx.texture((2 * n, k), 4, dtype="f4")
-            self._bones.filter = (self.gl.NEAREST, self.gl.NEAREST)
-        self._bones.write(np.ascontiguousarray(bones, np.float32).tobytes())
-        self._bones_of = bones
+        if got is None:
+            got = self._meshes[id(mesh)] = _OnGpu(self, mesh)
+            while len(self._meshes) > _KEEP:
+                self._meshes.popitem(last=False)[1].release()
+        self._meshes.move_to_end(id(mesh))
+        return got
 
     def draw(self, t: Tile, view: np.ndarray, proj: np.ndarray) -> None:
         """The tile's bodies (depth-tested, written) and then their fins (tested, blended), into
@@ -92,43 +56,79 @@ class BodyPass:
         for p in (self.mesh, self.fins):
             p["u_proj"].write(matrix_bytes(proj))
         self.fins["u_viewport"] = tuple(float(v) for v in t.viewport)
-        for pose in t.bodies:
-            self._skin(pose)
+        bodies = [(pose, self._on_gpu(pose.mesh)) for pose in t.bodies]
+        for pose, got in bodies:
+            got.upload(pose.bones)
+            got.bones.use(0)
+            self.skin["u_row"] = pose.row
+            got.skin.transform(got.skinned, gl.POINTS, vertices=len(pose.mesh.vertices))
         ctx.enable(gl.DEPTH_TEST | gl.CULL_FACE)
         ctx.disable(gl.BLEND)
         ctx.front_face = "cw"  # the projection flips Y, and with it the winding on screen
         ctx.depth_func = "<"
-        for pose in t.bodies:
-            self._draw(pose, 0)
+        for _, got in bodies:
+            got.draw(self.mesh, got.faces, gl.TRIANGLES)
         ctx.disable(gl.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.enable(gl.BLEND)
         ctx.blend_func = gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA, gl.ONE, gl.ONE_MINUS_SRC_ALPHA
         ctx.depth_mask = False
         ctx.depth_func = "<="
-        for pose in t.bodies:
-            self._draw(pose, 1)
+        for _, got in bodies:
+            got.draw(self.fins, got.fins, gl.LINES_ADJACENCY)
         ctx.depth_mask = True
         ctx.depth_func = "<"
         ctx.disable(gl.BLEND)
 
-    def _skin(self, pose: BodyPose) -> None:
-        """The pose's vertices and normals, skinned and lit, into the mesh's buffer of them."""
-        vaos, _, _ = self._buffers(pose.mesh)
-        self._upload(pose.bones)
-        self._bones.use(0)
-        self.skin["u_row"] = pose.row
-        vaos[2].transform(vaos[3], self.gl.POINTS, vertices=len(pose.mesh.vertices))
 
-    def _draw(self, pose: BodyPose, which: int) -> None:
-        vaos, texture, _ = self._buffers(pose.mesh)
-        program = (self.mesh, self.fins)[which]
-        program["u_textured"] = texture is not None
-        if texture is not None:
-            texture.use(1)
-        vaos[which].render(self.gl.TRIANGLES if which == 0 else self.gl.LINES_ADJACENCY)
+class _OnGpu:
+    """One mesh's buffers: its static vertices, the skinned ones, the faces and fins to draw, its
+    image, and its bones texture (each mesh its own, so side-by-side tiles never re-upload)."""
 
+    def __init__(self, passes: BodyPass, mesh):
+        ctx, gl = passes.ctx, passes.gl
+        data = np.concatenate([mesh.vertices, mesh.normals, mesh.joints, mesh.weights, mesh.uvs, mesh.colors],
+                              axis=1).astype(np.float32)
+        vbo = ctx.buffer(np.ascontiguousarray(data).tobytes())
+        self.skinned = ctx.buffer(reserve=len(mesh.vertices) * 9 * 4)  # position, normal, light
+        layout = [(self.skinned, "3f 12x 3f", "in_position", "in_light"), (vbo, "56x 3f 3f", "in_uv", "in_color")]
+        faces = ctx.buffer(np.ascontiguousarray(mesh.triangles, np.uint32).tobytes())
+        edges = ctx.buffer(np.ascontiguousarray(mesh.edges, np.uint32).tobytes())
+        self.faces = ctx.vertex_array(passes.mesh, layout, faces, index_element_size=4)
+        self.fins = ctx.vertex_array(passes.fins, layout, edges, index_element_size=4)
+        self.skin = ctx.vertex_array(passes.skin, [(vbo, "3f 3f 4f 4f 24x", "in_position", "in_normal",
+                                                    "in_joints", "in_weights")])
+        self.texture = None
+        if mesh.texture is not None:
+            h, w = mesh.texture.shape[:2]
+            self.texture = ctx.texture((w, h), 4, np.ascontiguousarray(mesh.texture[::-1]).tobytes())
+            self.texture.filter = (gl.LINEAR, gl.LINEAR)
+            self.texture.repeat_x = self.texture.repeat_y = True
+        self.mesh, self.ctx, self.gl = mesh, ctx, gl  # holding the mesh keeps its id from being reused
+        self.bones = None  # the texture of the chunk last uploaded...
+        self.bones_of = None  # ... and which array it holds (compared by identity)
+        self._objects = [vbo, self.skinned, faces, edges, self.faces, self.fins, self.skin, self.texture]
 
-def _release(objs) -> None:
-    for obj in objs:
-        obj.release()
+    def upload(self, bones: np.ndarray) -> None:
+        """A chunk's dual quaternions (K, N, 8) as a (2N x K) RGBA float texture, unless it is there."""
+        if self.bones_of is bones:
+            return
+        k, n = bones.shape[:2]
+        if self.bones is None or self.bones.size != (2 * n, k):
+            if self.bones is not None:
+                self.bones.release()
+            self.bones = self.ctx.texture((2 * n, k), 4, dtype="f4")
+            self.bones.filter = (self.gl.NEAREST, self.gl.NEAREST)
+        self.bones.write(np.ascontiguousarray(bones, np.float32).tobytes())
+        self.bones_of = bones
+
+    def draw(self, program, vao, mode) -> None:
+        program["u_textured"] = self.texture is not None
+        if self.texture is not None:
+            self.texture.use(1)
+        vao.render(mode)
+
+    def release(self) -> None:
+        for obj in self._objects + [self.bones]:
+            if obj is not None:
+                obj.release()
