@@ -350,3 +350,26 @@ def test_several_bodies_in_one_render(layout, renderer):
         assert all(components(m) == 1 for m in (mask[:, :W], mask[:, W:]))
     else:
         assert 1 <= components(mask) <= 2 and mask.sum() > 100
+
+
+def test_edges_are_anti_aliased_as_multisampling_would(renderer, monkeypatch):
+    """The silhouette fins bring the body's edges close to a 4x multisampled render of it, and
+    without them the edges are the rasteriser's stair-steps."""
+    from bvhrender.gl import body as gl_body
+
+    frame = bvhrender.prepare(WALK, width=W, height=H, style="body", **LIGHT).frame(50)
+
+    def image(f):
+        renderer.draw(f)
+        return renderer.rgb().astype(int)
+
+    ours, reference = image(frame), image(dataclasses.replace(frame, msaa=4))
+    draw = gl_body._OnGpu.draw
+    monkeypatch.setattr(gl_body._OnGpu, "draw", lambda self, program, vao, mode: None if vao is self.fins
+                        else draw(self, program, vao, mode))
+    jagged = image(frame)
+    edge = np.abs(jagged - reference).max(axis=2) > 8  # where multisampling changes anything
+    assert edge.sum() > 50
+    err_ours = np.abs(ours - reference)[edge].mean()
+    err_jagged = np.abs(jagged - reference)[edge].mean()
+    assert err_ours < 0.7 * err_jagged, (err_ours, err_jagged)
