@@ -70,8 +70,9 @@ def texture_coords(prims: Primitives, parents: np.ndarray, vertices: np.ndarray,
     """(V, 3) float32: the direction around the limb as (cos, sin) and the distance along the
     body from the root, in limb circumferences. Each joint's angle is measured from a reference
     carried down the tree from its parent's (the least turn), so coordinates of neighbouring
-    joints agree where their weights blend; the fragment shader takes the angle of the blended
-    (cos, sin), so the seam where it wraps costs nothing."""
+    joints agree where their weights blend (between joints that carry on the same way; where
+    the body branches, each vertex takes its main joint's); the fragment shader takes the angle
+    of the blended (cos, sin), so the seam where it wraps costs nothing."""
     owners, up = _owner_tree(prims, parents)
     slot = np.searchsorted(owners, prims.owner)
     length = np.linalg.norm(prims.b - prims.a, axis=1)
@@ -90,6 +91,11 @@ def texture_coords(prims: Primitives, parents: np.ndarray, vertices: np.ndarray,
         if up[k] >= 0:
             along0[k] = along0[up[k]] + max(0.0, float((start[k] - start[up[k]]) @ axis[up[k]]))
     k = np.searchsorted(owners, joints)  # (V, 4)
+    # blend only across joints that carry on the same way (a thigh into its shin): where the
+    # pelvis turns into the legs the coordinates would cancel into a smear; there they meet
+    main = k[np.arange(len(k)), w.argmax(axis=1)]
+    w = w * (np.einsum("vik,vk->vi", axis[k], axis[main]) > 0.5)
+    w = w / w.sum(axis=1, keepdims=True)
     rel = vertices[:, None, :] - start[k]
     t = np.einsum("vik,vik->vi", rel, axis[k])
     radial = rel - t[..., None] * axis[k]
@@ -100,7 +106,7 @@ def texture_coords(prims: Primitives, parents: np.ndarray, vertices: np.ndarray,
     out = np.empty((len(vertices), 3), np.float32)
     out[:, 0] = (w * cos / norm).sum(axis=1)
     out[:, 1] = (w * sin / norm).sum(axis=1)
-    out[:, 2] = (w * (along0[k] + np.maximum(t, 0))).sum(axis=1) / circumference
+    out[:, 2] = (w * (along0[k] + t)).sum(axis=1) / circumference
     return out
 
 
