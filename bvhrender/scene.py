@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from . import body, camera, figure, timeline
+from . import camera, figure, timeline
 from .errors import OptionError, RenderError
 from .frame import BodyPose, Frame, Stage, Tile
 from .labels import Labels
@@ -126,7 +126,10 @@ class Scene:
         palette's colours (the first clip in ``color``)."""
         o = self.options
         self.figures, self.colors, self.bodies = [], [], []
-        texture = body.load_texture(o.texture) if o.texture else None
+        if o.style == "body":
+            from . import body  # on demand: its import is a few tens of ms of start-up
+
+            texture = body.load_texture(o.texture) if o.texture else None
         for i, c in enumerate(self.clips):
             side = figure.sides(c.names, c.parents)
             side = np.zeros_like(side) if self.overlay else side
@@ -157,8 +160,10 @@ class Scene:
 
     def _bones(self, i: int, k: np.ndarray) -> np.ndarray:
         """Clip ``i``'s body's bone transforms (K, N, 8) at output frames ``k`` (``body.Body.bones``)."""
+        from .body import transforms
+
         clock = self.timelines[i]
-        return self.bodies[i].bones(body.transforms(self.clips[i], *clock.sources(k), clock.resampled))
+        return self.bodies[i].bones(transforms(self.clips[i], *clock.sources(k), clock.resampled))
 
     def positions(self, i: int, k: Sequence[int] | np.ndarray) -> np.ndarray:
         """World positions (K, N, 3) of clip ``i`` at output frames ``k``, in the scene's axes

@@ -107,8 +107,8 @@ class Passes:
         shadow = self.programs["shadow"]
         shadow["u_shadow"] = (SHADOW_HEIGHT, SHADOW_SPREAD, SHADOW_BASE)
         shadow["u_strength"] = SHADOW_STRENGTH
-        self.bodies = BodyPass(ctx, self._program)
-        self._lit = (self.programs["impostor"], self.bodies.skin, self.bodies.mesh, self.bodies.fins)
+        self.bodies: BodyPass | None = None  # compiled on the first body drawn
+        self._lit = [self.programs["impostor"]]  # the programs using shading.glsl
         self._shading({"u_light": tuple(LIGHT)})
         self._capacity = 0
         self._instances = None
@@ -214,6 +214,11 @@ class Passes:
     def figure(self, t: Tile, rect: tuple[int, int, int, int], background) -> None:
         """The tile's shadows (the floor from ``background`` darkened) and capsules, in ``rect``."""
         gl, ctx = self.gl, self.ctx
+        if t.bodies and self.bodies is None:
+            self.bodies = BodyPass(ctx, self._program)
+            self._lit += [self.bodies.skin, self.bodies.mesh, self.bodies.fins]
+            self._shading({"u_light": tuple(LIGHT)})
+            self._figure_key = None  # their camera uniforms too
         self._upload(t.rows)
         self._figure_uniforms(t)
         ctx.viewport = t.viewport
