@@ -373,3 +373,17 @@ def test_edges_are_anti_aliased_as_multisampling_would(renderer, monkeypatch):
     err_ours = np.abs(ours - reference)[edge].mean()
     err_jagged = np.abs(jagged - reference)[edge].mean()
     assert err_ours < 0.7 * err_jagged, (err_ours, err_jagged)
+
+
+def test_roles_read_from_the_tree_where_names_fall_short():
+    """A floor helper above the root gets no part; a rig with no head finds it atop the neck;
+    BioVision's LeftShoulder (its child the elbow) is the upper arm, MotionBuilder's a clavicle."""
+    names = ["joint_Root", "Hips", "Spine", "Neck", "Neck1", "Neck1_end", "LeftShoulder", "LeftElbow",
+             "RightShoulder", "RightArm"]
+    parents = np.array([-1, 0, 1, 2, 3, 4, 2, 6, 2, 8])
+    end = np.array([n.endswith("_end") for n in names])
+    side = np.array([figure.side_of(n) for n in names])
+    got = dict(zip(names, profile.roles(names, parents, side, end)))
+    assert got["joint_Root"] == "helper" and got["Hips"] == "pelvis"
+    assert got["Neck1"] == "head" and got["Neck"] == "neck"
+    assert got["LeftShoulder"] == "upperarm" and got["RightShoulder"] == "clavicle"

@@ -39,7 +39,7 @@ def bind_world(clip) -> np.ndarray:
 
 def for_clip(clip, to_scene: np.ndarray, up: np.ndarray, side: np.ndarray, color, texture=None) -> Body:
     """The body of ``clip`` for a scene whose axes are ``to_scene`` (4, 4) @ the file's."""
-    return Body(clip.names, clip.parents, bind_world(clip), up, to_scene, side, color, texture)
+    return Body(clip.skeleton, bind_world(clip), up, to_scene, side, color, texture)
 
 
 def transforms(clip, before: np.ndarray, weight: np.ndarray, resampled: bool) -> np.ndarray:

@@ -67,14 +67,15 @@ def bind_pose(rest: np.ndarray, first: np.ndarray, parents: np.ndarray) -> bool:
     return float(np.median(np.abs(lr - lf))) <= 0.1 * float(np.median(np.maximum(lf, lr))) + 1e-12
 
 
-def geometry(names, parents: np.ndarray, bind: np.ndarray, up: np.ndarray) -> _Geometry:
+def geometry(names, parents: np.ndarray, is_end_site: np.ndarray, bind: np.ndarray, up: np.ndarray) -> _Geometry:
     """The bound mesh of a skeleton in bind pose ``bind`` (N, 3), from the cache when it has it."""
-    key = (tuple(names), parents.tobytes(), np.asarray(bind, np.float64).tobytes(), tuple(up))
+    is_end_site = np.asarray(is_end_site, bool)
+    key = (tuple(names), parents.tobytes(), is_end_site.tobytes(), np.asarray(bind, np.float64).tobytes(), tuple(up))
     if key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key]
     side = figure.sides(names, parents)
-    prims = profile.primitives(names, parents, bind, side, up)
+    prims = profile.primitives(names, parents, bind, side, up, is_end_site)
     vertices, normals, triangles = surface.polygonise(prims)
     joints, weights = skin.weights(prims, parents, vertices)
     front = profile.front_axis(bind, side, up)
@@ -93,16 +94,17 @@ class Body:
     """A clip's body for one scene: its mesh in the scene's colours, its shadow capsules, and
     the transforms from the bind pose to any frame's pose in the scene's axes.
 
-    ``bind_world`` (N, 4, 4): the bind pose's world transforms (file axes); ``to_scene`` (4, 4):
+    ``skeleton``: names, parents, is_end_site (a ``Skeleton``); ``bind_world`` (N, 4, 4): the
+    bind pose's world transforms (file axes); ``to_scene`` (4, 4):
     file axes to the scene's (the up-axis turn and the origin shift); ``side``: each joint's
     side tint (``figure.LEFT``/``RIGHT``/``CENTRE``); ``texture``: an image or None.
     """
 
-    def __init__(self, names, parents: np.ndarray, bind_world: np.ndarray, up: np.ndarray, to_scene: np.ndarray,
+    def __init__(self, skeleton, bind_world: np.ndarray, up: np.ndarray, to_scene: np.ndarray,
                  side: np.ndarray, color: tuple[float, float, float], texture: np.ndarray | None = None):
-        parents = np.asarray(parents)
+        parents = np.asarray(skeleton.parents)
         bind = bind_world[:, :3, 3]
-        geo = geometry(names, parents, bind, up)
+        geo = geometry(skeleton.names, parents, skeleton.is_end_site, bind, up)
         self._unbind = np.linalg.inv(bind_world)
         self._to_scene = np.asarray(to_scene, float)
         tints = figure.tints(color)

@@ -116,9 +116,11 @@ def _subtree_points(kids: list[list[int]], n: int) -> list[list[int]]:
     return sub
 
 
-def roles(names, parents: np.ndarray, side: np.ndarray) -> list[str | None]:
+def roles(names, parents: np.ndarray, side: np.ndarray, is_end_site: np.ndarray) -> list[str | None]:
     """Each joint's role: its name's, else its parent's; ``shoulder`` is a clavicle unless its
-    child is already the forearm (BioVision's LeftShoulder is the upper arm)."""
+    child is already the forearm (BioVision's LeftShoulder is the upper arm); in a rig with no
+    head, the neck's last joint is it (video2bvh's Neck1); a root whose one child is the pelvis
+    is a helper on the floor beneath it (Bandai Namco's joint_Root), with no part of its own."""
     out: list[str | None] = []
     kids = _children(parents)
     own = [role_of(n, int(s)) for n, s in zip(names, side)]
@@ -128,6 +130,13 @@ def roles(names, parents: np.ndarray, side: np.ndarray) -> list[str | None]:
         if r is None:
             r = out[parents[i]] if parents[i] >= 0 else "pelvis"
         out.append(r)
+    if "head" not in out:
+        for i, r in enumerate(out):
+            if r == "neck" and all(is_end_site[c] for c in kids[i]):
+                out[i] = "head"
+    for i in np.flatnonzero(np.asarray(parents) < 0):
+        if len(kids[i]) == 1 and out[kids[i][0]] == "pelvis":
+            out[i] = "helper"
     return out
 
 
@@ -148,7 +157,8 @@ def front_axis(bind: np.ndarray, side: np.ndarray, up: np.ndarray) -> np.ndarray
     return None if norm < 1e-9 else np.cross(across / norm, up)
 
 
-def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, up: np.ndarray) -> Primitives:
+def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, up: np.ndarray,
+               is_end_site: np.ndarray | None = None) -> Primitives:
     """The capsules of a body for a skeleton in bind pose ``bind`` (N, 3) (see the module)."""
     parents = np.asarray(parents)
     n = len(parents)
@@ -156,7 +166,7 @@ def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, u
     kids = _children(parents)
     sub = _subtree_points(kids, n)
     extent = np.array([np.ptp(bind[s], axis=0).max() for s in sub])
-    role_list = roles(names, parents, side)
+    role_list = roles(names, parents, side, np.zeros(n, bool) if is_end_site is None else is_end_site)
     folded = np.zeros(n, bool)
     for i in range(n):  # parents first: a folded joint's whole subtree is folded
         p = parents[i]
@@ -176,6 +186,8 @@ def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, u
     taper = _tapers(parents, bind, role_list if human else [None] * n, folded)
     for j in np.flatnonzero(~folded):
         role = role_list[j] if human else None
+        if role == "helper":
+            continue
         r0, r1, thick = ROLES.get(role, (0, 0, 1.0))
         r0, r1 = (r0 * height, r1 * height) if role in ROLES else (uniform, uniform)
         p = bind[j]
