@@ -39,6 +39,7 @@ ROLES = {
     "foot": (0.024, 0.021, 1.0),
 }
 UNIFORM = 0.035  # tube radius (x height) for rigs without usable names
+_BRANCH = 0.5  # a nameless bone branching off a named chain: this much of its parent's radii
 _LUMPS = ("hand", "foot", "head")  # roles that reach over their folded subtrees
 _MEETS = ("pelvis", "clavicle", "upperarm", "forearm", "thigh", "shin", "neck")  # end as the next part starts
 _DEFAULT_REACH = {"hand": 0.09, "foot": 0.12, "head": 0.13}  # (x height) for a bare joint
@@ -184,6 +185,7 @@ def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, u
         rows.append((a, b, r0, r1, flat, j, toward))
 
     taper = _tapers(parents, bind, role_list if human else [None] * n, folded)
+    named = [role_of(name, int(si)) is not None for name, si in zip(names, side)]
     for j in np.flatnonzero(~folded):
         role = role_list[j] if human else None
         if role == "helper":
@@ -198,10 +200,12 @@ def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, u
         lump_ends = [c for c in kids[j] if folded[c]] if role in _LUMPS or not human else []
         for c in far_ends:
             t0, t1 = taper[c]
-            end = r0 + t1 * (r1 - r0)
+            start, end = r0 + t0 * (r1 - r0), r0 + t1 * (r1 - r0)
             if t1 >= 1 and role in _MEETS and role_list[c] in ROLES and role_list[c] != "head":
                 end = min(end, ROLES[role_list[c]][0] * height)  # into the next part without a bulge
-            add(j, c, p, bind[c], r0 + t0 * (r1 - r0), end, thick)
+            if human and not named[c] and any(named[k] for k in far_ends if k != c):
+                start, end = start * _BRANCH, end * _BRANCH  # a nameless side branch (breasts, helpers)
+            add(j, c, p, bind[c], start, end, thick)
         for c in lump_ends:
             pts = bind[sub[c]]
             tip = sub[c][int(np.argmax(np.linalg.norm(pts - p, axis=1)))]
