@@ -136,7 +136,7 @@ class Scene:
             color = parse_color(o.color if i == 0 or not self.overlay else _PALETTE[(i - 1) % len(_PALETTE)])
             if o.style == "body":
                 up = camera.UP[c.up_axis() if o.up == "auto" else o.up]  # in the file's axes, as the mesh is
-                self.bodies.append(body.for_clip(c, self._to_scene(i), up, side, color, texture))
+                self.bodies.append(body.for_clip(c, self._to_scene(i), up, side, color, texture, height=o.height))
                 self.figures.append(self.bodies[-1].figure)
             else:
                 self.figures.append(figure.build_figure(c.parents, c.is_end_site, side, first[i], o.style,

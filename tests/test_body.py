@@ -387,3 +387,15 @@ def test_roles_read_from_the_tree_where_names_fall_short():
     assert got["joint_Root"] == "helper" and got["Hips"] == "pelvis"
     assert got["Neck1"] == "head" and got["Neck"] == "neck"
     assert got["LeftShoulder"] == "upperarm" and got["RightShoulder"] == "clavicle"
+
+
+def test_taller_frames_get_finer_meshes():
+    from bvhrender.body.surface import CELLS, MAX_CELLS, cells_for
+
+    assert cells_for(120) == cells_for(720) == CELLS and cells_for(1080) > CELLS and cells_for(8192) == MAX_CELLS
+    clip = bvhrender.load(WALK)
+    up = np.array([0.0, 1.0, 0.0])
+    side = figure.sides(clip.names, clip.parents)
+    small, large = (len(body.for_clip(clip, np.eye(4), up, side, (1, 1, 1), height=h).mesh.triangles)
+                    for h in (480, 1080))
+    assert large > 1.5 * small

@@ -18,6 +18,7 @@ import numpy as np
 from ..clip import Clip
 from .model import Body, BodyMesh, bind_pose
 from .pose import swing_transforms
+from .surface import cells_for
 from .texture import load_texture
 
 __all__ = ["Body", "BodyMesh", "for_clip", "load_texture", "transforms"]
@@ -37,9 +38,11 @@ def bind_world(clip) -> np.ndarray:
     return out
 
 
-def for_clip(clip, to_scene: np.ndarray, up: np.ndarray, side: np.ndarray, color, texture=None) -> Body:
-    """The body of ``clip`` for a scene whose axes are ``to_scene`` (4, 4) @ the file's."""
-    return Body(clip.skeleton, bind_world(clip), up, to_scene, side, color, texture)
+def for_clip(clip, to_scene: np.ndarray, up: np.ndarray, side: np.ndarray, color, texture=None, *,
+             height: int = 720) -> Body:
+    """The body of ``clip`` for a scene whose axes are ``to_scene`` (4, 4) @ the file's, drawn
+    in frames ``height`` pixels tall."""
+    return Body(clip.skeleton, bind_world(clip), up, to_scene, side, color, texture, cells_for(height))
 
 
 def transforms(clip, before: np.ndarray, weight: np.ndarray, resampled: bool) -> np.ndarray:

@@ -67,16 +67,19 @@ def bind_pose(rest: np.ndarray, first: np.ndarray, parents: np.ndarray) -> bool:
     return float(np.median(np.abs(lr - lf))) <= 0.1 * float(np.median(np.maximum(lf, lr))) + 1e-12
 
 
-def geometry(names, parents: np.ndarray, is_end_site: np.ndarray, bind: np.ndarray, up: np.ndarray) -> _Geometry:
-    """The bound mesh of a skeleton in bind pose ``bind`` (N, 3), from the cache when it has it."""
+def geometry(names, parents: np.ndarray, is_end_site: np.ndarray, bind: np.ndarray, up: np.ndarray,
+             cells: int = surface.CELLS) -> _Geometry:
+    """The bound mesh of a skeleton in bind pose ``bind`` (N, 3), polygonised on ``cells`` grid
+    cells along its largest extent, from the cache when it has it."""
     is_end_site = np.asarray(is_end_site, bool)
-    key = (tuple(names), parents.tobytes(), is_end_site.tobytes(), np.asarray(bind, np.float64).tobytes(), tuple(up))
+    key = (tuple(names), parents.tobytes(), is_end_site.tobytes(), np.asarray(bind, np.float64).tobytes(), tuple(up),
+           cells)
     if key in _CACHE:
         _CACHE.move_to_end(key)
         return _CACHE[key]
     side = figure.sides(names, parents)
     prims = profile.primitives(names, parents, bind, side, up, is_end_site)
-    vertices, normals, triangles = surface.polygonise(prims)
+    vertices, normals, triangles = surface.polygonise(prims, cells)
     joints, weights = skin.weights(prims, parents, vertices)
     front = profile.front_axis(bind, side, up)
     if front is None:
@@ -97,14 +100,16 @@ class Body:
     ``skeleton``: names, parents, is_end_site (a ``Skeleton``); ``bind_world`` (N, 4, 4): the
     bind pose's world transforms (file axes); ``to_scene`` (4, 4):
     file axes to the scene's (the up-axis turn and the origin shift); ``side``: each joint's
-    side tint (``figure.LEFT``/``RIGHT``/``CENTRE``); ``texture``: an image or None.
+    side tint (``figure.LEFT``/``RIGHT``/``CENTRE``); ``texture``: an image or None; ``cells``:
+    the mesh's resolution (``surface.cells_for`` a frame height).
     """
 
     def __init__(self, skeleton, bind_world: np.ndarray, up: np.ndarray, to_scene: np.ndarray,
-                 side: np.ndarray, color: tuple[float, float, float], texture: np.ndarray | None = None):
+                 side: np.ndarray, color: tuple[float, float, float], texture: np.ndarray | None = None,
+                 cells: int = surface.CELLS):
         parents = np.asarray(skeleton.parents)
         bind = bind_world[:, :3, 3]
-        geo = geometry(skeleton.names, parents, skeleton.is_end_site, bind, up)
+        geo = geometry(skeleton.names, parents, skeleton.is_end_site, bind, up, cells)
         self._unbind = np.linalg.inv(bind_world)
         self._to_scene = np.asarray(to_scene, float)
         tints = figure.tints(color)

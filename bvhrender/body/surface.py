@@ -12,7 +12,9 @@ import numpy as np
 
 from .profile import Primitives
 
-CELLS = 56  # grid cells along the body's largest extent
+CELLS = 56  # grid cells along the body's largest extent, for frames up to REFERENCE_HEIGHT
+REFERENCE_HEIGHT = 720  # taller frames get proportionally more (up to MAX_CELLS)
+MAX_CELLS = 112
 _FAR = 1e30
 
 
@@ -138,6 +140,12 @@ def sample(prims: Primitives, points: np.ndarray, step: float, near: np.ndarray)
     tetrahedron's corners (their mean is the value, to second order)."""
     f = np.stack([field(prims, points + step * k, near) for k in _TETRA], axis=1)  # (M, 4)
     return f.mean(axis=1), f @ _TETRA / (4 * step)
+
+
+def cells_for(height: int) -> int:
+    """Grid cells for a frame ``height`` pixels tall: a body's silhouette keeps segments of a
+    few pixels (no more cells below 720 rows, where llvmpipe's cost per triangle tells)."""
+    return int(np.clip(round(CELLS * height / REFERENCE_HEIGHT), CELLS, MAX_CELLS))
 
 
 def polygonise(prims: Primitives, cells: int = CELLS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
