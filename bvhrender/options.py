@@ -242,9 +242,6 @@ class RenderOptions(_Options):
         if self.texture is not None:
             if not isinstance(self.texture, (str, PathLike)) or not str(self.texture):
                 raise OptionError("texture", f"must be an image file's path, got {self.texture!r}")
-            if self.style != "body":
-                raise OptionError("texture", f"wraps an image around the body: it needs style 'body', "
-                                             f"not {self.style!r}")
             set_("texture", fspath(self.texture))
 
 

@@ -126,6 +126,8 @@ class Scene:
         palette's colours (the first clip in ``color``)."""
         o = self.options
         self.figures, self.colors, self.bodies = [], [], []
+        if o.texture and o.style != "body":  # a sheet's other rows drop it (sheet._styled)
+            raise OptionError("texture", f"wraps an image around the body: it needs style 'body', not {o.style!r}")
         if o.style == "body":
             from . import body  # on demand: its import is a few tens of ms of start-up
 

@@ -144,6 +144,11 @@ def captions(clock: timeline.Timeline, picks: list[int], style: str | None = Non
     return [([style] if style else []) + [f"frame {frame}", f"{t:.2f} s"] for frame, t in stamps]
 
 
+def _styled(options: RenderOptions, style: str) -> RenderOptions:
+    """``options`` in ``style``; a ``texture`` is the body's alone (the other rows leave it)."""
+    return options.replace(style=style, texture=options.texture if style == "body" else None)
+
+
 def _styles(styles: Sequence[str] | None, default: str) -> list[str]:
     chosen = [default] if styles is None else list(styles)
     if not chosen:
@@ -189,7 +194,7 @@ def write_sheet(
     if columns is not None:
         _whole("columns", columns, 1)
     clip = source if isinstance(source, Motion) else load_one(source, read)
-    first = Scene(clip, options.replace(style=chosen[0]))
+    first = Scene(clip, _styled(options, chosen[0]))
     picks = keyframes(first.length, first.fps, count=count, frames=frames, every=every, styles=len(chosen))
     per_row = min(columns or len(picks), len(picks))
     block = -(-len(picks) // per_row)  # rows per style
@@ -205,7 +210,7 @@ def write_sheet(
     sheet = layout.paper()
     with Renderer(options.width, options.height, options.msaa, device=device) as renderer:
         for b, style in enumerate(chosen):
-            scene = first if b == 0 else Scene(clip, options.replace(style=style))
+            scene = first if b == 0 else Scene(clip, _styled(options, style))
             for j, frame in enumerate(scene.frames(picks)):
                 renderer.draw(frame)
                 layout.paste(sheet, b * block + j // per_row, j % per_row, renderer.rgba())

@@ -301,9 +301,10 @@ def test_texture_errors(tmp_path):
 
 
 def test_sheet_shows_points_sticks_and_body(tmp_path):
+    """The method's point and stick models beside the body (the texture is the body row's)."""
     out = tmp_path / "sheet.png"
     run_bvhrender("sheet", WALK, "-o", out, "--styles", "points,sticks,body", "--frames", "2", "--size", "96x72",
-                  check=True)
+                  "--texture", checker(tmp_path / "c.png"), check=True)
     image = iio.imread(out)
     third = image.shape[0] // 3
     rows = [image[i * third : (i + 1) * third].astype(int) for i in range(3)]
