@@ -400,3 +400,15 @@ def test_taller_frames_get_finer_meshes():
     small, large = (len(body.for_clip(clip, np.eye(4), up, side, (1, 1, 1), height=h).mesh.triangles)
                     for h in (480, 1080))
     assert large > 1.5 * small
+
+
+@pytest.mark.parametrize("hierarchy", [
+    "ROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\n}\n",
+    "ROOT a\n{\nOFFSET 0 0 0\nCHANNELS 3 Xposition Yposition Zposition\nEnd Site\n{\nOFFSET 0 10 0\n}\n}\n"],
+    ids=["one-joint", "one-bone"])
+def test_the_smallest_rigs_get_a_body(hierarchy, renderer):
+    clip = bvhrender.loads(f"HIERARCHY\n{hierarchy}MOTION\nFrames: 2\nFrame Time: 0.033\n0 0 0\n1 0 0\n")
+    scene = bvhrender.prepare(clip, width=W, height=H, style="body", **LIGHT)
+    mesh = scene.bodies[0].mesh
+    assert np.isfinite(mesh.vertices).all() and 2 * len(mesh.edges) == 3 * len(mesh.triangles)
+    assert components(silhouette(renderer, scene.frame(1))) == 1

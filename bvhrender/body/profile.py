@@ -221,7 +221,7 @@ def primitives(names, parents: np.ndarray, bind: np.ndarray, side: np.ndarray, u
     a, b, r0, r1, flat, owner, toward = (np.array(x) for x in zip(*rows))
     # the bone into each capsule's joint, against the capsule's own direction
     into = np.array([_unit(bind[j] - bind[parents[j]]) if parents[j] >= 0 else np.zeros(3) for j in owner])
-    bend = 1 - np.einsum("pk,pk->p", into, (b - a) / np.linalg.norm(b - a, axis=1, keepdims=True))
+    bend = 1 - np.einsum("pk,pk->p", into, np.array([_unit(d) for d in b - a]))
     blend = BLEND * height * np.clip(2 * bend, 0.1, 1.0)
     return Primitives(a.astype(float), b.astype(float), r0.astype(float), r1.astype(float), flat.astype(float),
                       owner.astype(np.int64), toward.astype(np.int64), blend)

@@ -94,7 +94,7 @@ def texture_coords(prims: Primitives, parents: np.ndarray, vertices: np.ndarray,
     # blend only across joints that carry on the same way (a thigh into its shin): where the
     # pelvis turns into the legs the coordinates would cancel into a smear; there they meet
     main = k[np.arange(len(k)), w.argmax(axis=1)]
-    w = w * (np.einsum("vik,vk->vi", axis[k], axis[main]) > 0.5)
+    w = w * ((np.einsum("vik,vk->vi", axis[k], axis[main]) > 0.5) | (k == main[:, None]))
     w = w / w.sum(axis=1, keepdims=True)
     rel = vertices[:, None, :] - start[k]
     t = np.einsum("vik,vik->vi", rel, axis[k])
