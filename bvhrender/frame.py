@@ -14,7 +14,8 @@ import numpy as np
 
 from .camera import Camera
 
-ROW = 12  # float32s per capsule instance: a.xyz, radius, b.xyz, depth bias, r, g, b, 1 (0: shadow only)
+ROW = 12  # float32s per capsule instance: a.xyz, radius, b.xyz, depth bias, r, g, b, alpha
+# (alpha 0: not drawn; below 0: not drawn but casting its shadow, a body's capsule)
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,7 @@ class Tile:
     """One view in the frame: where it sits (x, y from the top, width, height, in pixels), its
     camera, its capsule rows (M, ROW) float32 sorted back to front, the floor point where the
     fog is thinnest and the fog's radius there, its stage, and its skinned bodies (whose
-    shadows and footprint come from capsule rows that draw nothing: alpha 0)."""
+    shadows and footprint come from capsule rows that draw nothing: alpha below 0)."""
 
     viewport: tuple[int, int, int, int]
     camera: Camera

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from . import camera, figure, timeline
+from . import camera, figure, overlays, timeline
 from .errors import OptionError, RenderError
 from .frame import BodyPose, Frame, Stage, Tile
 from .labels import Labels
@@ -102,6 +102,7 @@ class Scene:
         side = figure.sides(self.clips[0].names, self.clips[0].parents)
         front = camera.facing(first[0][side == figure.LEFT], first[0][side == figure.RIGHT], self.up)
         self.views = self._layout(boxes, roots, sizes, front)
+        self.additions = overlays.Overlays(self) if overlays.wanted(o) else None  # trails, contacts, ...
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
                               [(v.viewport, v.clips) for v in self.views], o.width, o.height,
                               overlay=self.overlay, stamped=o.label, length=self.length,
@@ -171,6 +172,11 @@ class Scene:
         """World positions (K, N, 3) of clip ``i`` at output frames ``k``, in the scene's axes
         (its up axis, moved by the scene's origin): where the frames draw them."""
         return self._raw_positions(i, np.asarray(k, np.int64)) - self._origin
+
+    def place(self, i: int, points: np.ndarray) -> np.ndarray:
+        """Points (..., 3) in clip ``i``'s file axes (targets, say) in the scene's axes."""
+        turn = self._turns[i]
+        return (points if turn is None else points @ turn.T) - self._origin
 
     def _survey(self, i: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One chunked pass over clip ``i``'s output frames: each frame's box (F, 2, 3), the root
@@ -246,6 +252,8 @@ class Scene:
             chunk = order[s : s + CHUNK]
             rows = [figure.instances(f, self.positions(i, chunk)) for i, f in enumerate(self.figures)]
             bones = [self._bones(i, chunk) for i in range(len(self.bodies))]
+            if self.additions is not None:
+                rows = self.additions.add(chunk, rows)
             per_view = []
             for v in self.views:
                 track = v.rig.track
@@ -257,8 +265,9 @@ class Scene:
                 for v, (view_rows, shift) in zip(self.views, per_view):
                     cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
                     centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
+                    shown = view_rows[j] if self.additions is None else overlays.visible(view_rows[j])
                     poses = tuple(BodyPose(self.bodies[i].mesh, bones[i], j) for i in v.clips) if bones else ()
-                    tiles.append(Tile(v.viewport, cam, view_rows[j], tuple(centre), v.fade, v.stage, poses))
+                    tiles.append(Tile(v.viewport, cam, shown, tuple(centre), v.fade, v.stage, poses))
                 yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
 
     def frame(self, index: int) -> Frame:

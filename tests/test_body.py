@@ -412,3 +412,19 @@ def test_the_smallest_rigs_get_a_body(hierarchy, renderer):
     mesh = scene.bodies[0].mesh
     assert np.isfinite(mesh.vertices).all() and 2 * len(mesh.edges) == 3 * len(mesh.triangles)
     assert components(silhouette(renderer, scene.frame(1))) == 1
+
+
+def test_overlays_draw_on_a_body_and_keep_its_shadow(renderer):
+    """Trails and contact marks are impostors over the body; the body's shadow casters (alpha
+    below 0) stay in the frame with them, and they cast the shadow."""
+    scene = bvhrender.prepare(WALK, width=W, height=H, style="body", trail=("root",), contacts=True, **LIGHT)
+    tile = scene.frame(60).tiles[0]
+    alpha = tile.rows[:, 11]
+    assert (alpha < 0).sum() == len(scene.bodies[0].figure) and (alpha > 0).any()
+    renderer.draw(scene.frame(60))
+    with_overlays = renderer.rgb().astype(int)
+    plain = next(bvhrender.frames(WALK, width=W, height=H, style="body", indices=[60], renderer=renderer, **LIGHT))
+    assert np.abs(with_overlays - plain).max() > 40  # the overlays show
+    shadowless = dataclasses.replace(tile, rows=tile.rows[alpha > 0])
+    renderer.draw(dataclasses.replace(scene.frame(60), tiles=(shadowless,)))
+    assert np.abs(renderer.rgb().astype(int) - with_overlays).max() > 10  # the body's shadow was there

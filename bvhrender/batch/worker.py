@@ -16,7 +16,7 @@ import signal
 import time
 from multiprocessing.connection import Connection
 
-from .. import poster, signals
+from .. import contacts, poster, signals
 from ..encode import GIF_MAX_FPS
 from ..errors import BVHRenderError
 from ..gl import Renderer
@@ -69,6 +69,8 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
     complete, so a failed re-render leaves the old output as it was."""
     started = time.perf_counter()
     try:
+        if job.targets is not None:  # a targets file of the wrong shape fails this file alone
+            options = options.replace(targets=job.targets)
         clip = load(job.input, read)
         several = isinstance(clip, Samples)  # rendered as ``render`` renders them, an output each: none to describe
         stats = None if job.describes else render(job.input if several else clip, job.output, options, read=read,
@@ -77,6 +79,8 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
         made = None if several else job.poster
         if made is not None:
             poster.write(made, clip, options, renderer, GIF_MAX_FPS if job.output.endswith(".gif") else None)
+        measures = (contacts.of_clip(clip.select(options.start, options.end)).summary()
+                    if options.contacts and stats is not None and not several else None)
     except Exception as e:  # one bad file never stops the rest
         if job.describes:  # its output stands: still skipped, saying why its details are missing
             error = failure(job.input, job.output, e).error
@@ -86,7 +90,7 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
     if stats is None:
         return Record(job.input, job.output, SKIPPED, None, 0, seconds, **about, poster=made)
     return Record(job.input, job.output, RENDERED, None, stats.frames, seconds, **about, camera=options.camera,
-                  poster=made)
+                  poster=made, contacts=measures)
 
 
 def serve(conn: Connection, options: RenderOptions, read: ReadOptions, device: int | None) -> None:

@@ -21,6 +21,7 @@ from . import pose, profile, skin, surface
 
 _CACHE: OrderedDict = OrderedDict()  # geometry by skeleton and bind pose
 _CACHE_SIZE = 8
+SHADOW_ONLY = -1.0  # the alpha of an instance row that is not drawn but casts its shadow (frame.ROW)
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,8 +129,8 @@ class Body:
 
 def _shadow_figure(prims: profile.Primitives, bind: np.ndarray, side: np.ndarray, up: np.ndarray,
                    color) -> figure.Figure:
-    """The body's capsules as figure instances that draw nothing (alpha 0) but cast the contact
-    shadow and bound the footprint: from each capsule's joint to the point it reaches towards,
+    """The body's capsules as figure instances that draw nothing (alpha ``SHADOW_ONLY``) but
+    cast the contact shadow and bound the footprint: from each capsule's joint to the point it reaches towards,
     as thick as the capsule (plus any reach past that point, for hands and heads with no points
     beyond them). Its ``max_radius`` is the body's radius at its lowest point, where the floor goes."""
     reach = np.linalg.norm(prims.b - bind[prims.toward], axis=1)
@@ -137,5 +138,6 @@ def _shadow_figure(prims: profile.Primitives, bind: np.ndarray, side: np.ndarray
     static = np.zeros((len(prims), ROW), np.float32)
     static[:, 3] = radius
     static[:, 8:11] = np.stack([figure.tints(color)[int(side[j])] for j in prims.owner])
+    static[:, 11] = SHADOW_ONLY
     low = int(np.argmin(np.minimum(prims.a @ up - prims.r0, prims.b @ up - prims.r1)))
     return figure.Figure(prims.owner.copy(), prims.toward.copy(), static, float(max(prims.r0[low], prims.r1[low])))

@@ -59,18 +59,23 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
 @click.argument("clip", type=click.Path(dir_okay=False))
 @shared(READ, device=False, quiet=False)
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object for machines.")
-def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
+@click.option("--contacts", "with_contacts", is_flag=True,
+              help="Also each foot's contact intervals and the foot-skating measures.")
+def info_command(clip: str, read: ReadOptions, as_json: bool, with_contacts: bool) -> None:
     """Describe CLIP (.bvh, .npy or .npz): joints, channels or skeleton, frames, frame rate,
-    bounds, up axis and units; every sample of a file of several."""
-    from ..info import describe, format_text
+    bounds, up axis and units; every sample of a file of several. ``--contacts``: the feet too."""
+    from ..info import contacts, describe, format_contacts, format_text
     from ..readers import load
 
     found = load(clip, read)
-    summaries = [describe(c) for c in found] if isinstance(found, list) else describe(found)
+    summaries = []
+    for c in found if isinstance(found, list) else [found]:
+        summaries.append(describe(c) | ({"contacts": contacts(c)} if with_contacts else {}))
     if as_json:
-        click.echo(json.dumps(summaries, indent=2))
+        click.echo(json.dumps(summaries if isinstance(found, list) else summaries[0], indent=2))
     else:
-        click.echo("\n\n".join(map(format_text, summaries if isinstance(summaries, list) else [summaries])))
+        extra = (lambda s: "\n" + format_contacts(s["contacts"], s["fps"])) if with_contacts else (lambda s: "")
+        click.echo("\n\n".join(format_text(s) + extra(s) for s in summaries))
 
 
 @cli.command("batch")
@@ -88,10 +93,12 @@ def info_command(clip: str, read: ReadOptions, as_json: bool) -> None:
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
 @click.option("--gallery", is_flag=True,
               help="Also a poster per clip, the run's report in OUT_DIR/.bvhrender/ and the page OUT_DIR/index.html.")
+@click.option("--targets-dir", type=click.Path(file_okay=False, exists=True), default=None,
+              help="Targets per capture by relative path: IN_DIR/a/b.bvh takes DIR/a/b.npy where there is one.")
 @shared(PICTURE, VIDEO, READ, device_all=True)
 def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int | None, shard: tuple[int, int] | None,
-                  skip_existing: bool, report: str | None, gallery: bool, options: RenderOptions, read: ReadOptions,
-                  quiet: bool, device: int | str | None) -> None:
+                  skip_existing: bool, report: str | None, gallery: bool, targets_dir: str | None,
+                  options: RenderOptions, read: ReadOptions, quiet: bool, device: int | str | None) -> None:
     """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
     from .. import batch
     from ..progress import Bar
@@ -111,7 +118,8 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
 
     try:
         summary = batch.run(in_dir, out_dir, options, read, fmt=fmt, pattern=pattern, jobs=jobs, shard=shard,
-                            skip_existing=skip_existing, report=report, device=device, gallery=gallery, on_plan=planned,
+                            skip_existing=skip_existing, report=report, device=device, gallery=gallery,
+                            targets_dir=targets_dir, on_plan=planned,
                             on_frames=lambda n: bar.advance(frames=n), on_record=recorded)
     finally:
         bar.close()
@@ -205,3 +213,29 @@ def sheet_command(clip: str, output: str, frames: int | tuple[int, ...], every, 
                                       device=device)
     if not quiet:
         click.echo(f"wrote {output}: {width}x{height}", err=True)
+
+
+@cli.command("onion")
+@click.argument("clip", type=click.Path(dir_okay=False, exists=True))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="The still, a .png file.")
+@click.option("--frames", type=params.FRAME_CHOICE, default="6", show_default=True,
+              help="How many poses, spread evenly; or a list of output frame numbers, e.g. 0,40,80.")
+@click.option("--every", type=params.TIME, default=None,
+              help="One pose every interval instead: 0.5s (seconds) or 30 (frames).")
+@click.option("--fade", type=click.Choice(["linear", "none"]), default="linear", show_default=True,
+              help="Older poses fade into the background, or not.")
+@shared(PICTURE, READ)
+def onion_command(clip: str, output: str, frames: int | tuple[int, ...], every, fade: str, options: RenderOptions,
+                  read: ReadOptions, quiet: bool, device: int | None) -> None:
+    """Several poses of CLIP in one scene and one PNG, older ones fading: the teaser still
+    (add --trail root for the path walked)."""
+    from ..onionskin import onion
+
+    ctx = click.get_current_context()
+    if every is not None and ctx.get_parameter_source("frames") is not click.core.ParameterSource.DEFAULT:
+        raise click.UsageError("--frames and --every are mutually exclusive: give one or the other", ctx)
+    count, picks = (frames, None) if isinstance(frames, int) else (None, list(frames))
+    image = onion(clip, output, options, read=read, count=None if every is not None else count, frames=picks,
+                  every=every, fade=fade, device=device)
+    if not quiet:
+        click.echo(f"wrote {output}: {image.shape[1]}x{image.shape[0]}", err=True)

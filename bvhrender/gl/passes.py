@@ -205,7 +205,7 @@ class Passes:
             self._instances = self.ctx.buffer(reserve=self._capacity * ROW * 4, dynamic=True)
             self._instance_vaos = {
                 "shadow": self.ctx.vertex_array(self.programs["shadow"],
-                                                [(self._instances, "4f 4f 16x/i", "in_a", "in_b")]),
+                                                [(self._instances, "4f 4f 12x 1f/i", "in_a", "in_b", "in_alpha")]),
                 "impostor": self.ctx.vertex_array(self.programs["impostor"],
                                                   [(self._instances, "4f 4f 4f/i", "in_a", "in_b", "in_color")]),
             }
@@ -236,7 +236,7 @@ class Passes:
         ctx.blend_equation = gl.FUNC_ADD
         if t.bodies:
             self.bodies.draw(t, t.camera.view(), t.camera.projection())
-            if not t.rows[:, 11].any():  # nothing but the bodies' shadow casters
+            if not (t.rows[:, 11] > 0).any():  # nothing but the bodies' shadow casters
                 ctx.scissor = None
                 return
             ctx.enable(gl.BLEND)
