@@ -10,6 +10,7 @@ back to the first pose.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -18,7 +19,7 @@ import numpy as np
 
 from . import figure, files
 from .errors import OptionError
-from .frame import Frame, Tile
+from .frame import BodyPose, Frame, Tile
 from .gl import Renderer
 from .motion import Motion
 from .options import ReadOptions, RenderOptions, Time, build, parse_color
@@ -70,6 +71,20 @@ def onion(
     return image
 
 
+def _bodies(scene: Scene, chunk: np.ndarray, fade: str) -> tuple[BodyPose, ...]:
+    """With ``--style body``, a body in each pose, faded as the capsules are (a copy of the mesh
+    in each pose's colours)."""
+    if not scene.bodies:
+        return ()
+    mesh, bones = scene.bodies[0].mesh, scene.bones(0, chunk)
+    if fade == "none" or len(chunk) < 2:
+        return tuple(BodyPose(mesh, bones, j) for j in range(len(chunk)))
+    bg = np.asarray(parse_color(scene.options.background, "background"), np.float32)
+    weight = OLDEST * (1 - np.arange(len(chunk)) / (len(chunk) - 1))
+    return tuple(BodyPose(dataclasses.replace(mesh, colors=mesh.colors + np.float32(w) * (bg - mesh.colors)), bones, j)
+                 for j, w in enumerate(weight))
+
+
 def _draw(scene: Scene, picks: list[int], fade: str, renderer: Renderer | None, device: int | None) -> np.ndarray:
     o, view = scene.options, scene.views[0]
     fig = scene.figures[0]
@@ -84,11 +99,11 @@ def _draw(scene: Scene, picks: list[int], fade: str, renderer: Renderer | None, 
         poses[:, :, 8:11] += weight[:, None, None].astype(np.float32) * (bg - poses[:, :, 8:11])
     drawn = np.concatenate([poses.reshape(-1, rows.shape[2]), rows[-1, len(fig):]])
     drawn = figure.back_to_front(drawn[None], view.rig.base.eye)[0]
-    drawn = drawn[drawn[:, 11] > 0]
+    drawn = drawn[drawn[:, 11] != 0]  # a body's shadow casters (alpha below 0) stay
     cam = view.rig.base
     centre = cam.target - scene.upv * (cam.target @ scene.upv - view.stage.ground)
     frame = Frame(picks[-1], o.width, o.height, o.msaa,
-                  (Tile(view.viewport, cam, drawn, tuple(centre), view.fade, view.stage),))
+                  (Tile(view.viewport, cam, drawn, tuple(centre), view.fade, view.stage, _bodies(scene, chunk, fade)),))
     own = renderer is None
     r = Renderer(o.width, o.height, o.msaa, device=device) if own else renderer
     try:

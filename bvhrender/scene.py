@@ -161,12 +161,13 @@ class Scene:
         pos = clip.world_positions(before) if not clock.resampled else clip.positions_from(clip.blend(before, weight))
         return pos if turn is None else pos @ turn.T
 
-    def _bones(self, i: int, k: np.ndarray) -> np.ndarray:
+    def bones(self, i: int, k: Sequence[int] | np.ndarray) -> np.ndarray:
         """Clip ``i``'s body's bone transforms (K, N, 8) at output frames ``k`` (``body.Body.bones``)."""
         from .body import transforms
 
         clock = self.timelines[i]
-        return self.bodies[i].bones(transforms(self.clips[i], *clock.sources(k), clock.resampled))
+        return self.bodies[i].bones(transforms(self.clips[i], *clock.sources(np.asarray(k, np.int64)),
+                                               clock.resampled))
 
     def positions(self, i: int, k: Sequence[int] | np.ndarray) -> np.ndarray:
         """World positions (K, N, 3) of clip ``i`` at output frames ``k``, in the scene's axes
@@ -251,7 +252,7 @@ class Scene:
         for s in range(0, len(order), CHUNK):
             chunk = order[s : s + CHUNK]
             rows = [figure.instances(f, self.positions(i, chunk)) for i, f in enumerate(self.figures)]
-            bones = [self._bones(i, chunk) for i in range(len(self.bodies))]
+            bones = [self.bones(i, chunk) for i in range(len(self.bodies))]
             if self.additions is not None:
                 rows = self.additions.add(chunk, rows)
             per_view = []

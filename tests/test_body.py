@@ -428,3 +428,17 @@ def test_overlays_draw_on_a_body_and_keep_its_shadow(renderer):
     shadowless = dataclasses.replace(tile, rows=tile.rows[alpha > 0])
     renderer.draw(dataclasses.replace(scene.frame(60), tiles=(shadowless,)))
     assert np.abs(renderer.rgb().astype(int) - with_overlays).max() > 10  # the body's shadow was there
+
+
+@pytest.mark.parametrize("fade", ["linear", "none"])
+def test_onion_skin_of_bodies(fade, renderer):
+    """Several poses of one body in one still (faded copies of the mesh, or the one mesh drawn
+    pose after pose): as many separate figures as poses spread along a walk."""
+    from bvhrender.onionskin import onion
+
+    image = onion(WALK, width=2 * W, height=H, style="body", frames=[0, 50, 100], fade=fade, renderer=renderer,
+                  **LIGHT)
+    bare = onion(WALK, width=2 * W, height=H, style="points", frames=[0], fade=fade, renderer=renderer,
+                 **{**LIGHT, "color": "black"})  # the floor alone, as near as a style draws it
+    mask = np.abs(image.astype(int) - bare).max(axis=2) > 24
+    assert components(mask) >= 2 and mask.sum() > 300

@@ -41,8 +41,6 @@ class BodyPass:
         got = self._meshes.get(id(mesh))
         if got is None:
             got = self._meshes[id(mesh)] = _OnGpu(self, mesh)
-            while len(self._meshes) > _KEEP:
-                self._meshes.popitem(last=False)[1].release()
         self._meshes.move_to_end(id(mesh))
         return got
 
@@ -51,12 +49,23 @@ class BodyPass:
         the bound framebuffer inside its scissor box."""
         from .passes import matrix_bytes
 
-        gl, ctx = self.gl, self.ctx
         self.skin["u_view"].write(matrix_bytes(view))
         for p in (self.mesh, self.fins):
             p["u_proj"].write(matrix_bytes(proj))
         self.fins["u_viewport"] = tuple(float(v) for v in t.viewport)
         bodies = [(pose, self._on_gpu(pose.mesh)) for pose in t.bodies]
+        if len({id(p.mesh) for p in t.bodies}) < len(bodies):  # poses of one mesh share its buffer
+            for body in bodies:
+                self._draw([body])
+        else:
+            self._draw(bodies)
+        while len(self._meshes) > max(_KEEP, len(bodies)):  # the least recently drawn go
+            self._meshes.popitem(last=False)[1].release()
+
+    def _draw(self, bodies: list) -> None:
+        """Skin ``bodies`` ((pose, buffers) pairs of distinct meshes), then draw all their faces,
+        then all their fins (so each fin blends over every body behind it)."""
+        gl, ctx = self.gl, self.ctx
         for pose, got in bodies:
             got.upload(pose.bones)
             got.bones.use(0)
