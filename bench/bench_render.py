@@ -4,7 +4,8 @@ For a real 1,000+-frame capture at 640x480 and 1280x720, interleaved and repeate
 machine is noisy, for the still camera (``fit``) and the moving one (``follow``) side by side:
 frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only (the same frames
 pre-rendered, rgb24 through the same x264 settings), end to end, and the ratio end-to-end /
-encode-only; and end to end with the overlays ``--trail root --trail feet --contacts`` (still
+encode-only; end to end with the overlays ``--trail root --trail feet --contacts`` and the
+skinned ``--style body`` (render-only, end to end, and its ratio to the same encode-only; still
 camera). Then a faithful minimal
 matplotlib 3-D animation (skipped when matplotlib is missing), the time of a 10-frame clip from
 process start, and peak memory for a 100,000-frame 60-joint synthetic clip.
@@ -207,9 +208,11 @@ def main() -> None:
                 r.setdefault(f"{cam} render-only", []).append(render_only(clip, opts, renderer))
                 r.setdefault(f"{cam} encode-only", []).append(encode_only(images[((w, h), cam)], w, h, clip.fps, out))
                 r.setdefault(f"{cam} end-to-end", []).append(end_to_end(clip, opts, renderer, out))
-            opts = RenderOptions(width=w, height=h, camera="fit", **OVERLAYS)
-            r.setdefault("overlays end-to-end", []).append(end_to_end(clip, opts, renderer, out))
-            r.setdefault("overlays render-only", []).append(render_only(clip, opts, renderer))
+            opts = RenderOptions(width=w, height=h, camera="fit")
+            r.setdefault("overlays end-to-end", []).append(end_to_end(clip, opts.replace(**OVERLAYS), renderer, out))
+            r.setdefault("overlays render-only", []).append(render_only(clip, opts.replace(**OVERLAYS), renderer))
+            r.setdefault("body render-only", []).append(render_only(clip, opts.replace(style="body"), renderer))
+            r.setdefault("body end-to-end", []).append(end_to_end(clip, opts.replace(style="body"), renderer, out))
     del images
     print(f"\nframes/s, median of {repeats} interleaved runs (min-max); encode-only: the same frames, "
           "rendered beforehand, as rgb24 through the same x264:")
@@ -225,11 +228,13 @@ def main() -> None:
         overlays = [a / b for a, b in zip(r["overlays end-to-end"], r["fit encode-only"])]
         print(f"    {'overlays/encode-only':22s} {statistics.median(overlays):7.2f}   (target >= 0.85; "
               "--trail root --trail feet --contacts)")
+        body = [a / b for a, b in zip(r["body end-to-end"], r["fit encode-only"])]
+        print(f"    {'body/encode-only':22s} {statistics.median(body):7.2f}   (target >= 0.75)")
     renderer.release()
 
     mpl = matplotlib_fps(clip, 640, 480, out)
     if mpl:
-        e2e = statistics.median(results[(640, 480)]["end-to-end"])
+        e2e = statistics.median(results[(640, 480)]["fit end-to-end"])
         print(f"\nmatplotlib 3-D animation 640x480: {mpl:.0f} frames/s; "
               f"bvhrender is {e2e / mpl:.1f}x (target >= 4x of ~55)")
 

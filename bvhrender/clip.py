@@ -69,6 +69,10 @@ class Clip(Motion):
         them (``blend``)."""
         return self._world_of(np.asarray(values, np.float64), transforms=False)
 
+    def transforms_from(self, values: np.ndarray) -> np.ndarray:
+        """World transforms (F, N, 4, 4) of channel values (F, C), as ``positions_from``."""
+        return self._world_of(np.asarray(values, np.float64), transforms=True)
+
     def _world_of(self, values: np.ndarray, transforms: bool) -> np.ndarray:
         n = len(self.names)
         out = np.empty((len(values), n, 4, 4) if transforms else (len(values), n, 3))

@@ -16,13 +16,14 @@ import os
 import re
 from collections.abc import Mapping
 from dataclasses import dataclass
+from os import PathLike, fspath
 from typing import Any
 
 import numpy as np
 
 from .errors import OptionError
 
-STYLES = ("bones", "points", "sticks", "points+sticks")
+STYLES = ("bones", "points", "sticks", "points+sticks", "body")
 CAMERAS = ("auto", "fit", "follow", "fixed")
 VIEWS = ("front", "back", "left", "right", "side", "top", "three-quarter")  # side: from the left
 UPS = ("auto", "y", "z")
@@ -241,6 +242,7 @@ class RenderOptions(_Options):
     floor: str | float = "auto"  # one of FLOORS, or a height along the up axis in the first clip's units
     audio: str | None = None  # a sound file muxed into MP4 output
     audio_offset: Time = Time(0.0, True)  # where on the capture's clock the sound starts (positive delays it)
+    texture: str | None = None  # an image wrapped around the body (style "body")
     # Overlays (overlays.py): any combination, in every camera and layout.
     contacts: bool = False  # planted feet coloured and marked on the floor, sliding ones as skating
     trail: tuple[str, ...] = ()  # each "root", "feet", "hands" or "JOINT[,JOINT...]" (names or indices)
@@ -294,6 +296,10 @@ class RenderOptions(_Options):
         parse_color(self.background, "background")
         parse_color(self.color, "color")
         set_("label", _flag("label", self.label))
+        if self.texture is not None:
+            if not isinstance(self.texture, (str, PathLike)) or not str(self.texture):
+                raise OptionError("texture", f"must be an image file's path, got {self.texture!r}")
+            set_("texture", fspath(self.texture))
         self._overlays(set_)
 
     def _overlays(self, set_) -> None:

@@ -335,6 +335,7 @@ class Overlays:
 
 
 def visible(rows: np.ndarray) -> np.ndarray:
-    """A frame's rows (M, ROW) without those not drawn (alpha 0)."""
-    return rows[rows[:, 11] > 0]
+    """A frame's rows (M, ROW) without those not drawn (alpha 0; a body's shadow casters, alpha
+    below 0, stay)."""
+    return rows[rows[:, 11] != 0]
 

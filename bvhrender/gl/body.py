@@ -1,0 +1,143 @@
+"""The body pass: skinned meshes (``frame.BodyPose``), then their silhouettes' anti-aliasing fins.
+
+Each body is skinned and lit once a frame into a buffer by transform feedback
+(body_skin.vert.glsl), which its faces and its fins (body.geom.glsl) then both read: the fins'
+geometry shader sees every edge, and skinning there again would cost four times the vertices.
+
+Each mesh's buffers are made once and kept for the last few meshes drawn (a render draws one
+per clip; a batch of one rig keeps meeting the same cached mesh); a chunk of frames' bone
+transforms goes up as one float texture per mesh, and each frame only says which row it is.
+Per frame that is three draw calls per body (skin, faces, fins) and no per-vertex work in Python.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+
+import numpy as np
+
+from ..frame import Tile
+
+_KEEP = 8  # meshes whose buffers stay on the GPU
+
+
+class BodyPass:
+    """The body programs of one context and the GPU copies of the meshes and bones drawn."""
+
+    def __init__(self, ctx, program):
+        import moderngl
+
+        self.ctx, self.gl = ctx, moderngl
+        self.skin = program("body_skin.vert.glsl", None, varyings=("out_position", "out_normal", "out_light"))
+        self.mesh = program("body.vert.glsl", "body.frag.glsl")  # the faces
+        self.fins = program("body.vert.glsl", "body.frag.glsl", geometry="body.geom.glsl")
+        self.skin["u_bones"] = 0
+        for p in (self.mesh, self.fins):
+            p["u_texture"] = 1
+        self._meshes: OrderedDict[int, _OnGpu] = OrderedDict()  # by id(mesh), the last used last
+
+    def _on_gpu(self, mesh) -> _OnGpu:
+        """The mesh's buffers, made on first sight."""
+        got = self._meshes.get(id(mesh))
+        if got is None:
+            got = self._meshes[id(mesh)] = _OnGpu(self, mesh)
+        self._meshes.move_to_end(id(mesh))
+        return got
+
+    def draw(self, t: Tile, view: np.ndarray, proj: np.ndarray) -> None:
+        """The tile's bodies (depth-tested, written) and then their fins (tested, blended), into
+        the bound framebuffer inside its scissor box."""
+        from .passes import matrix_bytes
+
+        self.skin["u_view"].write(matrix_bytes(view))
+        for p in (self.mesh, self.fins):
+            p["u_proj"].write(matrix_bytes(proj))
+        self.fins["u_viewport"] = tuple(float(v) for v in t.viewport)
+        bodies = [(pose, self._on_gpu(pose.mesh)) for pose in t.bodies]
+        if len({id(p.mesh) for p in t.bodies}) < len(bodies):  # poses of one mesh share its buffer
+            for body in bodies:
+                self._draw([body])
+        else:
+            self._draw(bodies)
+        while len(self._meshes) > max(_KEEP, len(bodies)):  # the least recently drawn go
+            self._meshes.popitem(last=False)[1].release()
+
+    def _draw(self, bodies: list) -> None:
+        """Skin ``bodies`` ((pose, buffers) pairs of distinct meshes), then draw all their faces,
+        then all their fins (so each fin blends over every body behind it)."""
+        gl, ctx = self.gl, self.ctx
+        for pose, got in bodies:
+            got.upload(pose.bones)
+            got.bones.use(0)
+            self.skin["u_row"] = pose.row
+            got.skin.transform(got.skinned, gl.POINTS, vertices=len(pose.mesh.vertices))
+        ctx.enable(gl.DEPTH_TEST | gl.CULL_FACE)
+        ctx.disable(gl.BLEND)
+        ctx.front_face = "cw"  # the projection flips Y, and with it the winding on screen
+        ctx.depth_func = "<"
+        for _, got in bodies:
+            got.draw(self.mesh, got.faces, gl.TRIANGLES)
+        ctx.disable(gl.CULL_FACE)
+        ctx.front_face = "ccw"
+        ctx.enable(gl.BLEND)
+        ctx.blend_func = gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA, gl.ONE, gl.ONE_MINUS_SRC_ALPHA
+        ctx.depth_mask = False
+        ctx.depth_func = "<="
+        for _, got in bodies:
+            got.draw(self.fins, got.fins, gl.LINES_ADJACENCY)
+        ctx.depth_mask = True
+        ctx.depth_func = "<"
+        ctx.disable(gl.BLEND)
+
+
+class _OnGpu:
+    """One mesh's buffers: its static vertices, the skinned ones, the faces and fins to draw, its
+    image, and its bones texture (each mesh its own, so side-by-side tiles never re-upload)."""
+
+    def __init__(self, passes: BodyPass, mesh):
+        ctx, gl = passes.ctx, passes.gl
+        data = np.concatenate([mesh.vertices, mesh.normals, mesh.joints, mesh.weights, mesh.uvs, mesh.colors],
+                              axis=1).astype(np.float32)
+        vbo = ctx.buffer(np.ascontiguousarray(data).tobytes())
+        self.skinned = ctx.buffer(reserve=len(mesh.vertices) * 9 * 4)  # position, normal, light
+        layout = [(self.skinned, "3f 12x 3f", "in_position", "in_light"), (vbo, "56x 3f 3f", "in_uv", "in_color")]
+        faces = ctx.buffer(np.ascontiguousarray(mesh.triangles, np.uint32).tobytes())
+        edges = ctx.buffer(np.ascontiguousarray(mesh.edges, np.uint32).tobytes())
+        self.faces = ctx.vertex_array(passes.mesh, layout, faces, index_element_size=4)
+        self.fins = ctx.vertex_array(passes.fins, layout, edges, index_element_size=4)
+        self.skin = ctx.vertex_array(passes.skin, [(vbo, "3f 3f 4f 4f 24x", "in_position", "in_normal",
+                                                    "in_joints", "in_weights")])
+        self.texture = None
+        if mesh.texture is not None:
+            h, w = mesh.texture.shape[:2]
+            self.texture = ctx.texture((w, h), 4, np.ascontiguousarray(mesh.texture[::-1]).tobytes())
+            self.texture.filter = (gl.LINEAR, gl.LINEAR)
+            self.texture.repeat_x = self.texture.repeat_y = True
+        self.mesh, self.ctx, self.gl = mesh, ctx, gl  # holding the mesh keeps its id from being reused
+        self.bones = None  # the texture of the chunk last uploaded...
+        self.bones_of = None  # ... and which array it holds (compared by identity)
+        self._objects = [vbo, self.skinned, faces, edges, self.faces, self.fins, self.skin, self.texture]
+
+    def upload(self, bones: np.ndarray) -> None:
+        """A chunk's dual quaternions (K, N, 8) as a (2N x K) RGBA float texture, unless it is there."""
+        if self.bones_of is bones:
+            return
+        k, n = bones.shape[:2]
+        if self.bones is None or self.bones.size != (2 * n, k):
+            if self.bones is not None:
+                self.bones.release()
+            self.bones = self.ctx.texture((2 * n, k), 4, dtype="f4")
+            self.bones.filter = (self.gl.NEAREST, self.gl.NEAREST)
+        self.bones.write(np.ascontiguousarray(bones, np.float32).tobytes())
+        self.bones_of = bones
+
+    def draw(self, program, vao, mode) -> None:
+        program["u_textured"] = self.texture is not None
+        if self.texture is not None:
+            self.texture.use(1)
+        vao.render(mode)
+
+    def release(self) -> None:
+        for obj in self._objects + [self.bones]:
+            if obj is not None:
+                obj.release()
