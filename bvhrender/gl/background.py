@@ -89,8 +89,8 @@ def _same_base(a, b) -> bool:
 class Plan:
     """What a frame does before its figures: ``Background.texture`` back over ``restore`` (the
     footprints), or with ``lines``, a moving grid: the tiles' lines drawn anew over the base
-    (``Background.redraw_floor``). ``changed``: the pixels that differ from the last frame's
-    background (None: ``restore``)."""
+    (``Background.redraw_floor``). ``changed``: where the frame may come to differ from the
+    last one (what the yuv readback must convert again)."""
 
     restore: Rect | None
     lines: tuple[Tile, ...] = ()
