@@ -48,16 +48,9 @@ class Clip(Motion):
         readings: dict[str, str] | None = None,
     ):
         ReadOptions(positions=positions)  # validates it
-        frames = np.ascontiguousarray(frames, dtype=np.float64)
-        if frames.ndim != 2 or frames.shape[1] != skeleton.num_channels:
-            raise OptionError("frames", f"must be (F, {skeleton.num_channels}), got {frames.shape}")
-        frames.flags.writeable = False
-        self.skeleton = skeleton
-        self.frames = frames
-        self.frame_time = float(frame_time)
-        self.source = str(source)
+        super().__init__(skeleton, frames, frame_time, source, width=skeleton.num_channels)
         self.position_readings = (dict(readings) if readings is not None
-                                  else position_readings(skeleton, frames, positions))
+                                  else position_readings(skeleton, self.frames, positions))
 
     # -- kinematics ------------------------------------------------------------------------
     def world_transforms(self, frames: slice | np.ndarray | None = None) -> np.ndarray:

@@ -25,16 +25,7 @@ class JointClip(Motion):
 
     def __init__(self, skeleton: Skeleton, frames: np.ndarray, frame_time: float, *, source: str = "<string>",
                  caption: str | None = None, part: str | None = None, rig_reason: str = "", fps_reason: str = ""):
-        frames = np.ascontiguousarray(frames, dtype=np.float64)
-        if frames.ndim != 2 or frames.shape[1] != 3 * len(skeleton):
-            raise OptionError("frames", f"must be (F, {3 * len(skeleton)}), got {frames.shape}")
-        frames.flags.writeable = False
-        self.skeleton = skeleton
-        self.frames = frames
-        self.frame_time = float(frame_time)
-        self.source = str(source)
-        self.caption = caption
-        self.part = part
+        super().__init__(skeleton, frames, frame_time, source, width=3 * len(skeleton), caption=caption, part=part)
         self.rig_reason = rig_reason
         self.fps_reason = fps_reason
 

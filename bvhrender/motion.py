@@ -34,12 +34,18 @@ class Motion:
     (``blend``), what the rest pose is and how a copy with other frames is made (``_derive``).
     """
 
-    skeleton: Skeleton
-    frames: np.ndarray
-    frame_time: float
-    source: str
-    caption: str | None = None
-    part: str | None = None  # which sample of a file of several ("03"), for names
+    def __init__(self, skeleton: Skeleton, frames: np.ndarray, frame_time: float, source: str, *, width: int,
+                 caption: str | None = None, part: str | None = None):
+        frames = np.ascontiguousarray(frames, dtype=np.float64)
+        if frames.ndim != 2 or frames.shape[1] != width:
+            raise OptionError("frames", f"must be (F, {width}), got {frames.shape}")
+        frames.flags.writeable = False  # slices and resampled copies share them
+        self.skeleton = skeleton
+        self.frames = frames
+        self.frame_time = float(frame_time)
+        self.source = str(source)
+        self.caption = caption
+        self.part = part  # which sample of a file of several ("03"), for names
 
     # -- what a kind of motion defines --------------------------------------------------------
     def positions_from(self, values: np.ndarray) -> np.ndarray:
