@@ -39,11 +39,12 @@ class JointClip(Motion):
         return a + weight[:, None] * (b - a)
 
     def rest_positions(self) -> np.ndarray:
-        """The first frame's pose with every bone at its median length, the root where it stood."""
+        """The first frame's pose with every bone at its median length, the root where it stood
+        (at the origin for a slice with no frames)."""
         out = np.zeros((len(self.names), 3))
-        root = self.frames[0].reshape(-1, 3)
-        for j, p in enumerate(self.parents):  # a parent precedes its children
-            out[j] = root[j] if p < 0 else out[p] + self.offsets[j]
+        first = self.frames[0].reshape(-1, 3) if self.num_frames else out.copy()
+        for j, p in enumerate(self.parents):  # once per skeleton; a parent precedes its children
+            out[j] = first[j] if p < 0 else out[p] + self.offsets[j]
         return out
 
     def _derive(self, frames: np.ndarray, frame_time: float) -> JointClip:

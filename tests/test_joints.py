@@ -199,6 +199,7 @@ def test_from_joints_wraps_an_array_without_touching_it():
     walk = t2m_walk(8)
     clip = bvhrender.from_joints(walk, fps=25)
     assert clip.fps == 25 and walk.flags.writeable
+    assert len(clip[2:6]) == 4 and clip[2:6].fps == 25 and clip[20:].bounds().shape == (2, 3)  # slices, empty too
     frames = list(bvhrender.frames(clip, width=64, height=48))
     assert len(frames) == 8 and frames[0].shape == (48, 64, 3)
     assert bvhrender.from_joints(walk[:, :17], skeleton="h36m").names[10] == "head"
