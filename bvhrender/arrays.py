@@ -61,8 +61,9 @@ def _read_npy(f: BinaryIO, where: str) -> Any:
         return np.lib.format.read_array(f, allow_pickle=False)
     except InputError:
         raise
-    except (ValueError, EOFError, OSError, pickle.UnpicklingError, TypeError, AttributeError, IndexError) as e:
-        raise InputError(f"not a readable .npy array ({' '.join(str(e).split())})", where) from None
+    except Exception as e:  # a malformed file fails in many ways (deep nesting too); each is one line
+        reason = " ".join(str(e).split()) or type(e).__name__
+        raise InputError(f"not a readable .npy array ({reason})", where) from None
 
 
 def read(path: str | os.PathLike) -> Any:
@@ -91,5 +92,8 @@ def _read_npz(f: BinaryIO, where: str) -> dict[str, Any]:
                     with archive.open(member) as m:
                         out[member[:-4]] = _read_npy(io.BytesIO(m.read()), f"{where}[{member[:-4]}]")
             return out
-    except zipfile.BadZipFile as e:
-        raise InputError(f"not a readable .npz archive ({e})", where) from None
+    except InputError:
+        raise
+    except Exception as e:  # a bad archive, an unknown compression, a truncated member
+        raise InputError(f"not a readable .npz archive ({' '.join(str(e).split()) or type(e).__name__})",
+                         where) from None

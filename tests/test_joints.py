@@ -258,3 +258,23 @@ def test_check_and_sheet_take_arrays(tmp_path, walk_npy):
                            "--size", "64x48", "--frames", "2")
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "s.png").is_file()
+
+
+@pytest.mark.parametrize("name, data, message", [
+    ("trunc.npy", None, "not a readable .npy array"),
+    ("bad.npz", b"PK\x03\x04" + bytes(50), "not a readable .npz archive"),
+    ("deep.npy", b"\x80\x03]" + b"(]" * 100_000 + b".", "holds list, not numbers"),
+])
+def test_malformed_numpy_files_are_one_line_errors(tmp_path, name, data, message):
+    path = tmp_path / name
+    if data is None:  # a real results file cut short inside its pickle
+        np.save(path, mdm_results(samples=1, repetitions=1, frames=4))
+        path.write_bytes(path.read_bytes()[:300])
+    elif name.endswith(".npy"):  # an object array's header, then a deeply nested pickle
+        header = np.lib.format.header_data_from_array_1_0(np.array(None, dtype=object))
+        with open(path, "wb") as f:
+            np.lib.format.write_array_header_1_0(f, header)
+            f.write(data)
+    else:
+        path.write_bytes(data)
+    assert_one_line_error(run_bvhrender("info", path), f"{path}: {message}")
