@@ -11,7 +11,7 @@ bound, inside the scissor box it is given.
   tile's skinned bodies (``body.BodyPass``), if any;
 - label: one small texture each.
 
-(The yuv420p conversion's program lives here too; ``readback`` draws it.)
+(The yuv420p conversion's programs live here too; ``readback`` draws them.)
 """
 
 from __future__ import annotations
@@ -101,7 +101,8 @@ class Passes:
             "label": self._program("fullscreen.vert.glsl", "label.frag.glsl"),
             "shadow": self._program("shadow.vert.glsl", "shadow.frag.glsl"),
             "impostor": self._program("impostor.vert.glsl", "impostor.frag.glsl"),
-            "yuv": self._program("yuv.vert.glsl", "yuv.frag.glsl", _YUV),
+            "yuv_luma": self._program("yuv.vert.glsl", "yuv_luma.frag.glsl", _YUV),
+            "yuv_chroma": self._program("yuv.vert.glsl", "yuv_chroma.frag.glsl", _YUV),
         }
         self.full = {k: ctx.vertex_array(self.programs[k], []) for k in ("ground", "grid", "restore", "label")}
         shadow = self.programs["shadow"]

@@ -1,6 +1,6 @@
 """Reading a frame back: RGBA into a reused buffer, or yuv420p made on the GPU.
 
-The yuv420p conversion (the layout and matrix of ``yuv.py``) is one more draw into a texture
+The yuv420p conversion (the layout and matrix of ``yuv.py``) is two more draws into a texture
 whose memory is exactly the encoder's frame, four bytes to a texel: W/4 texels wide and 3H/2
 tall, the Y rows first, then the U plane and the V plane, two chroma rows to a texel row. It
 converts only the pixels that changed since the last read and reads back bands of whole rows,
@@ -31,16 +31,16 @@ class Readback:
         self.width, self.height = width, height
         self.yuv_ok = yuv_possible(width, height)
         self._rgba = np.empty((height, width, 4), np.uint8)
-        self._program = passes.programs["yuv"]
-        self._quads = ctx.buffer(reserve=5 * 6 * 8, dynamic=True)
-        self._vao = ctx.vertex_array(self._program, [(self._quads, "2f", "in_pos")])
+        self._quads = ctx.buffer(reserve=5 * 6 * 8, dynamic=True)  # the Y rectangle, then four of chroma
+        self._luma, self._chroma = (ctx.vertex_array(passes.programs[name], [(self._quads, "2f", "in_pos")])
+                                    for name in ("yuv_luma", "yuv_chroma"))
         self._tex = ctx.texture((max(1, width // 4), height * 3 // 2), 4)
         self._fbo = ctx.framebuffer([self._tex])
         self._yuv = np.zeros(self._tex.width * 4 * self._tex.height, np.uint8)
         self._stale: Rect | None = (0, 0, width, height)  # pixels whose yuv bytes are out of date
 
     def release(self) -> None:
-        for obj in (self._fbo, self._tex, self._vao, self._quads):
+        for obj in (self._fbo, self._tex, self._luma, self._chroma, self._quads):
             obj.release()
 
     def changed(self, rect: Rect | None) -> None:
@@ -81,11 +81,13 @@ class Readback:
         ctx.viewport = (0, 0) + self._tex.size
         ctx.scissor = None  # (moderngl keeps viewport and scissor per framebuffer)
         self.color.use(0)
-        p = self._program
-        p["u_frame"] = 0
-        p["u_size"] = (w, h)
-        p["u_target"] = tuple(float(v) for v in self._tex.size)
-        self._vao.render(self.gl.TRIANGLES, vertices=30)
+        for vao, first, count in ((self._luma, 0, 6), (self._chroma, 6, 24)):
+            p = vao.program
+            p["u_frame"] = 0
+            if "u_size" in p:
+                p["u_size"] = (w, h)
+            p["u_target"] = tuple(float(v) for v in self._tex.size)
+            vao.render(self.gl.TRIANGLES, vertices=count, first=first)
         rows = list(bands)
         if rows[2][0] <= rows[1][1]:  # the U and V bands touch: one read
             rows[1:] = [(rows[1][0], rows[2][1])]
