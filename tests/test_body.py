@@ -366,8 +366,8 @@ def test_edges_are_anti_aliased_as_multisampling_would(renderer, monkeypatch):
 
     ours, reference = image(frame), image(dataclasses.replace(frame, msaa=4))
     draw = gl_body._OnGpu.draw
-    monkeypatch.setattr(gl_body._OnGpu, "draw", lambda self, program, vao, mode: None if vao is self.fins
-                        else draw(self, program, vao, mode))
+    monkeypatch.setattr(gl_body._OnGpu, "draw", lambda self, vao, mode: None if vao is self.fins
+                        else draw(self, vao, mode))
     jagged = image(frame)
     edge = np.abs(jagged - reference).max(axis=2) > 8  # where multisampling changes anything
     assert edge.sum() > 50

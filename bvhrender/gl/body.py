@@ -29,10 +29,14 @@ class BodyPass:
 
         self.ctx, self.gl = ctx, moderngl
         self.skin = program("body_skin.vert.glsl", None, varyings=("out_position", "out_normal", "out_light"))
-        self.mesh = program("body.vert.glsl", "body.frag.glsl")  # the faces
-        self.fins = program("body.vert.glsl", "body.frag.glsl", geometry="body.geom.glsl")
+        # The faces and the fins, untextured and textured: two builds, not a branch on a
+        # uniform, which a CPU rasteriser would take both sides of for every pixel.
+        self.mesh = {textured: program("body.vert.glsl", "body.frag.glsl", {"TEXTURED": "1"} if textured else None)
+                     for textured in (False, True)}
+        self.fins = {textured: program("body.vert.glsl", "body.frag.glsl", {"TEXTURED": "1"} if textured else None,
+                                       geometry="body.geom.glsl") for textured in (False, True)}
         self.skin["u_bones"] = 0
-        for p in (self.mesh, self.fins):
+        for p in (self.mesh[True], self.fins[True]):
             p["u_texture"] = 1
         self._meshes: OrderedDict[int, _OnGpu] = OrderedDict()  # by id(mesh), the last used last
 
@@ -50,9 +54,10 @@ class BodyPass:
         from .passes import matrix_bytes
 
         self.skin["u_view"].write(matrix_bytes(view))
-        for p in (self.mesh, self.fins):
+        for p in (*self.mesh.values(), *self.fins.values()):
             p["u_proj"].write(matrix_bytes(proj))
-        self.fins["u_viewport"] = tuple(float(v) for v in t.viewport)
+        for p in self.fins.values():
+            p["u_viewport"] = tuple(float(v) for v in t.viewport)
         bodies = [(pose, self._on_gpu(pose.mesh)) for pose in t.bodies]
         if len({id(p.mesh) for p in t.bodies}) < len(bodies):  # poses of one mesh share its buffer
             for body in bodies:
@@ -76,7 +81,7 @@ class BodyPass:
         ctx.front_face = "cw"  # the projection flips Y, and with it the winding on screen
         ctx.depth_func = "<"
         for _, got in bodies:
-            got.draw(self.mesh, got.faces, gl.TRIANGLES)
+            got.draw(got.faces, gl.TRIANGLES)
         ctx.disable(gl.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.enable(gl.BLEND)
@@ -84,7 +89,7 @@ class BodyPass:
         ctx.depth_mask = False
         ctx.depth_func = "<="
         for _, got in bodies:
-            got.draw(self.fins, got.fins, gl.LINES_ADJACENCY)
+            got.draw(got.fins, gl.LINES_ADJACENCY)
         ctx.depth_mask = True
         ctx.depth_func = "<"
         ctx.disable(gl.BLEND)
@@ -100,11 +105,14 @@ class _OnGpu:
                               axis=1).astype(np.float32)
         vbo = ctx.buffer(np.ascontiguousarray(data).tobytes())
         self.skinned = ctx.buffer(reserve=len(mesh.vertices) * 9 * 4)  # position, normal, light
-        layout = [(self.skinned, "3f 12x 3f", "in_position", "in_light"), (vbo, "56x 3f 3f", "in_uv", "in_color")]
+        textured = mesh.texture is not None
+        # the textured build takes the texture coordinates, the other the colours
+        layout = [(self.skinned, "3f 12x 3f", "in_position", "in_light"),
+                  (vbo, "56x 3f", "in_uv") if textured else (vbo, "68x 3f", "in_color")]
         faces = ctx.buffer(np.ascontiguousarray(mesh.triangles, np.uint32).tobytes())
         edges = ctx.buffer(np.ascontiguousarray(mesh.edges, np.uint32).tobytes())
-        self.faces = ctx.vertex_array(passes.mesh, layout, faces, index_element_size=4)
-        self.fins = ctx.vertex_array(passes.fins, layout, edges, index_element_size=4)
+        self.faces = ctx.vertex_array(passes.mesh[textured], layout, faces, index_element_size=4)
+        self.fins = ctx.vertex_array(passes.fins[textured], layout, edges, index_element_size=4)
         self.skin = ctx.vertex_array(passes.skin, [(vbo, "3f 3f 4f 4f 24x", "in_position", "in_normal",
                                                     "in_joints", "in_weights")])
         self.texture = None
@@ -131,8 +139,7 @@ class _OnGpu:
         self.bones.write(np.ascontiguousarray(bones, np.float32).tobytes())
         self.bones_of = bones
 
-    def draw(self, program, vao, mode) -> None:
-        program["u_textured"] = self.texture is not None
+    def draw(self, vao, mode) -> None:
         if self.texture is not None:
             self.texture.use(1)
         vao.render(mode)

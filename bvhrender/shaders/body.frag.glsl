@@ -1,10 +1,11 @@
 #version 330
 // The body's surface, lit like the other styles (the light worked out per vertex); its colour
 // from the vertices (the side tints) or from an image wrapped around each limb (u: the angle
-// about the limb, v: along it).
+// about the limb, v: along it), in the build with TEXTURED defined.
 // Fragments of the edge pass's fins carry their coverage as alpha.
+#ifdef TEXTURED
 uniform sampler2D u_texture;
-uniform bool u_textured;
+#endif
 in Surface {
     vec3 pos;
     vec3 light;
@@ -18,9 +19,9 @@ out vec4 f_color;
 
 void main() {
     vec3 base = fs.color;
-    if (u_textured) {
-        float u = atan(fs.uv.y, fs.uv.x) * 0.15915494 + 0.5;   // the angle's seam costs nothing
-        base = textureLod(u_texture, vec2(u, fs.uv.z), 0.0).rgb;
-    }
+#ifdef TEXTURED
+    float u = atan(fs.uv.y, fs.uv.x) * 0.15915494 + 0.5;   // the angle's seam costs nothing
+    base = textureLod(u_texture, vec2(u, fs.uv.z), 0.0).rgb;
+#endif
     f_color = vec4(lit(base, fs.light), clamp(0.5 - fs.edge, 0.0, 1.0));
 }
