@@ -47,17 +47,27 @@ class SafeUnpickler(pickle.Unpickler):
                             "lists, dicts, strings and numbers are read from one", self.where)
 
 
+def _header(f: BinaryIO) -> tuple[tuple[int, ...], np.dtype] | None:
+    """The shape and dtype an ``.npy`` stream's header gives, read from its start (None for a
+    version of the format that only numpy's own reader knows)."""
+    version = np.lib.format.read_magic(f)
+    headers = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}
+    if version not in headers:
+        return None
+    shape, _, dtype = headers[version](f, max_header_size=MAX_HEADER)
+    return shape, dtype
+
+
 def _read_npy(f: BinaryIO, where: str) -> Any:
     """One ``.npy`` stream: its array, or for an object array the data its pickle holds."""
     try:
-        version = np.lib.format.read_magic(f)
         start = f.tell()
-        headers = {(1, 0): np.lib.format.read_array_header_1_0, (2, 0): np.lib.format.read_array_header_2_0}
-        dtype = headers[version](f, max_header_size=MAX_HEADER)[2] if version in headers else None
+        header = _header(f)
+        dtype = None if header is None else header[1]
         if dtype is not None and dtype.hasobject:
             data = SafeUnpickler(f, where).load()
             return data.item() if isinstance(data, np.ndarray) and data.shape == () else data
-        f.seek(start - 8)  # the magic again, for numpy's own reader
+        f.seek(start)  # the magic again, for numpy's own reader
         return np.lib.format.read_array(f, allow_pickle=False)
     except InputError:
         raise
@@ -81,6 +91,18 @@ def read(path: str | os.PathLike) -> Any:
             return _read_npy(f, where)
     except OSError as e:
         raise InputError(f"cannot read: {e.strerror}", where) from None
+
+
+def shape_of(path: str | os.PathLike) -> tuple[int, ...] | None:
+    """The shape of the plain array in an ``.npy`` file, from its header alone (so a dataset can
+    be surveyed without reading it); None for anything else (a pickle, an archive, an unreadable
+    file: ``read`` says why)."""
+    try:
+        with open(path, "rb") as f:
+            header = _header(f)
+    except Exception:  # not an .npy at all, or a malformed one: reading it says which
+        return None
+    return None if header is None or header[1].hasobject else tuple(header[0])
 
 
 def _read_npz(f: BinaryIO, where: str) -> dict[str, Any]:

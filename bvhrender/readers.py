@@ -81,16 +81,44 @@ def is_array_file(path: str | os.PathLike) -> bool:
 
 def motions(data: Any, read: ReadOptions, where: str) -> JointClip | Samples:
     """Clips from what a NumPy file held (see the module)."""
+    found = _motion_data(data, read, where)
+    return _samples(found, read, where) if isinstance(found, Mapping) else _clip(found, read, where)
+
+
+def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarray:
+    """What of a NumPy file's content is its motion: a dict of samples (MDM's), or one array."""
     if isinstance(data, Mapping):
         if "motion" in data and read.key is None:
-            return _samples(data, read, where)
+            return data
         data = _pick(data, read.key, where)
     elif read.key is not None:
         raise OptionError("key", f"{where} is a single array, not an .npz archive or dict: drop --key")
     array = _numeric(data, where)
-    if array.ndim == 4:
-        return _samples({"motion": array}, read, where)
-    return _clip(array, read, where)
+    return {"motion": array} if array.ndim == 4 else array
+
+
+def count_samples(path: str | os.PathLike, read: ReadOptions) -> int | None:
+    """How many samples ``load(path, read)`` gives, so their outputs can be named before any is
+    read in full: None for one motion (a BVH, an array, a file with ``sample`` chosen) and for
+    a file that cannot be read as either (``load`` says why). A plain ``.npy`` is judged by
+    its header; a pickle or an archive is read, but no clip is made."""
+    if read.sample is not None or not is_array_file(path):
+        return None
+    shape = arrays.shape_of(path) if read.key is None else None
+    if shape is None:
+        try:
+            found = _motion_data(arrays.read(path), read, os.fspath(path))
+        except (InputError, OptionError):
+            return None
+        shape = getattr(found.get("motion"), "shape", None) if isinstance(found, Mapping) else None
+    return shape[0] if shape is not None and _layout(shape) == "samples" and shape[0] > 0 else None
+
+
+def part_tags(count: int) -> list[str]:
+    """The names of ``count`` samples, as their outputs are numbered: ``00``, ``01``, ... (wider
+    from 100 on, so they sort)."""
+    digits = max(2, len(str(count - 1)))
+    return [f"{i:0{digits}d}" for i in range(count)]
 
 
 def _numeric(data: Any, where: str) -> np.ndarray:
@@ -182,9 +210,9 @@ def _samples(data: Mapping, read: ReadOptions, where: str) -> Samples:
         if read.sample >= n:
             raise InputError(f"has {n} samples, so --sample must be from 0 to {n - 1}, not {read.sample}", where)
         picks = [read.sample]
-    digits = max(2, len(str(n - 1)))
+    tags = part_tags(n)
     clips = [_clip(np.transpose(motion[i, :, :, : int(lengths[i])], (2, 0, 1)), read, where,
-                   caption=texts[i] if isinstance(texts[i], str) else None, part=f"{i:0{digits}d}")
+                   caption=texts[i] if isinstance(texts[i], str) else None, part=tags[i])
              for i in picks]
     columns = data.get("num_samples")
     valid = isinstance(columns, (int, np.integer)) and 0 < columns <= n and n % columns == 0
