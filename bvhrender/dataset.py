@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path, PurePosixPath
 
 from . import files
@@ -86,16 +87,19 @@ def target(relative: PurePosixPath | str, into: str | os.PathLike, suffix: str) 
     return path
 
 
-def collisions(outputs: dict[PurePosixPath, Path]) -> dict[PurePosixPath, PurePosixPath]:
-    """Inputs whose output another input also takes (``x.bvh`` and ``x.BVH``): each one mapped to
-    the first input (in sorted order) that takes the same output."""
+def collisions(outputs: Mapping[PurePosixPath, Path | Sequence[Path]]) -> dict[PurePosixPath, PurePosixPath]:
+    """Inputs whose output another input also takes (``x.bvh`` and ``x.BVH``; or ``r.npy``, whose
+    samples go to ``r_00.mp4``, ``r_01.mp4``, and ``r_01.bvh``): each one mapped to the first
+    input (in sorted order) that takes one of the same outputs. An input has one output, or
+    several."""
     first: dict[str, PurePosixPath] = {}
     clashes = {}
     for relative in sorted(outputs, key=lambda p: os.fsencode(str(p))):
-        key = os.path.normpath(os.path.abspath(outputs[relative]))
-        if key in first:
-            clashes[relative] = first[key]
-            clashes.setdefault(first[key], relative)
-        else:
-            first[key] = relative
+        paths = outputs[relative]
+        for path in [paths] if isinstance(paths, os.PathLike) else paths:
+            key = os.path.normpath(os.path.abspath(path))
+            other = first.setdefault(key, relative)
+            if other != relative:
+                clashes.setdefault(relative, other)
+                clashes.setdefault(other, relative)
     return clashes
