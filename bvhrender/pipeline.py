@@ -29,6 +29,17 @@ Progress = Callable[[int, int], None]  # progress(frames done, frames in all)
 
 
 @dataclass(frozen=True)
+class Written:
+    """One output of a render (a file of samples makes one per sample): where, the frames it
+    holds, the seconds its frames took and the camera it took."""
+
+    path: str
+    frames: int
+    seconds: float
+    camera: str | None
+
+
+@dataclass(frozen=True)
 class RenderStats:
     """What a render did: frames written, wall seconds, where, the camera it took (what
     ``auto`` chose) and what else was decided for the user (``Scene.notes``)."""
@@ -39,6 +50,7 @@ class RenderStats:
     outputs: tuple[str, ...] = ()  # every output, in order
     camera: str | None = None  # the first output's
     notes: tuple[str, ...] = ()  # every output's, each once
+    each: tuple[Written, ...] = ()  # every output's own figures, in order
 
     @property
     def fps(self) -> float:
@@ -105,9 +117,10 @@ def render(
     a single ``still.png`` takes one frame: the only one, or with ``start`` and no ``end`` the
     frame at ``start``).
 
-    A file of several samples (MDM's results.npy) is rendered one output per sample beside
-    ``output`` (``out.mp4`` -> ``out_00.mp4``, ``out_01.mp4``, ...; see ``Output.numbered``), or
-    with ``layout="grid"`` into one (a row per repetition, a column per sample).
+    A file of several samples (MDM's results.npy, or the ``Samples`` ``load`` read from one) is
+    rendered one output per sample beside ``output`` (``out.mp4`` -> ``out_00.mp4``,
+    ``out_01.mp4``, ...; see ``Output.numbered``), or with ``layout="grid"`` into one (a row per
+    repetition, a column per sample).
 
     Every output is checked before any work; each appears atomically when done, and on any
     error (Ctrl-C included) an existing target is left as it was. ``progress(done, total)`` is
@@ -122,7 +135,7 @@ def render(
     target.check_writable()
     if options.audio is not None:
         audio.probe(options.audio)
-    loaded = [c if isinstance(c, Motion) else load(c, read) for c in _items(clips)]
+    loaded = [c if isinstance(c, (Motion, Samples)) else load(c, read) for c in _items(clips)]
     samples = [c for c in loaded if isinstance(c, Samples)]
     if samples and options.layout != "grid":
         if len(loaded) > 1:
@@ -136,11 +149,13 @@ def render(
     plans = [_plan(job, options) for job in jobs]  # every output and clip checked before any frame
     total = sum(count for _, _, count in plans)
     r, own = _renderer(renderer, options, device)
-    done = 0
+    done, each = 0, []
     try:
         for job, (scene, order, count) in zip(jobs, plans):
             step = None if progress is None else (lambda n, _t, before=done: progress(before + n, total))
+            begun = time.perf_counter()
             _encode(scene, order, job.target, r, options, step)
+            each.append(Written(job.target.path, count, time.perf_counter() - begun, scene.camera_mode))
             done += count
     finally:
         if own:
@@ -148,7 +163,7 @@ def render(
     outputs = tuple(job.target.path for job in jobs)
     notes = tuple(dict.fromkeys(note for scene, _, _ in plans for note in scene.notes))
     return RenderStats(total, time.perf_counter() - started, outputs[0] if len(outputs) == 1 else None, outputs,
-                       plans[0][0].camera_mode, notes)
+                       plans[0][0].camera_mode, notes, tuple(each))
 
 
 @dataclass(frozen=True)
@@ -158,7 +173,8 @@ class _Job:
 
 
 def _items(clips: ClipLike | Sequence[ClipLike]) -> list:
-    return list(clips) if isinstance(clips, (list, tuple)) else [clips]
+    """The things to render; a file's ``Samples``, as ``load`` gave them, are one (rendered as the file would be)."""
+    return list(clips) if isinstance(clips, (list, tuple)) and not isinstance(clips, Samples) else [clips]
 
 
 def _plan(job: _Job, options: RenderOptions) -> tuple[Scene, list[int] | None, int]:
