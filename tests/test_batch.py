@@ -13,15 +13,17 @@ import sys
 import threading
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from bvhrender import batch, dataset, files
-from bvhrender.batch import Record, Summary, write_report
+from bvhrender.batch import Record, Summary, plan, worker, write_report
 from bvhrender.errors import OptionError, OutputError, RenderError
-from bvhrender.options import RenderOptions
+from bvhrender.options import ReadOptions, RenderOptions
 
 from bvh_synth import write_bvh
 from conftest import assert_one_line_error, decode, run_bvhrender
+from motion_synth import mdm_results, t2m_walk
 
 SMALL = RenderOptions(width=96, height=72)
 LATIN1 = os.fsdecode(b"caf\xe9")  # not UTF-8
@@ -445,6 +447,109 @@ def test_a_stop_signal_leaves_only_complete_outputs(tmp_path, how):
     assert {k: after[k] for k in done} == done and len(after) == len(captures)
 
 
+# -- files of several samples (MDM's results.npy) ------------------------------------------------------
+TINY = RenderOptions(width=64, height=48)
+LENGTHS = [6, 4, 2]  # mdm_results(frames=6) trims sample i to 6 - 2 * (i % 3) frames
+
+
+def samples_dataset(src: Path, samples: int = 3) -> Path:
+    """``src/gen/results.npy``: an MDM results file of ``samples`` short captioned samples."""
+    (src / "gen").mkdir(parents=True)
+    np.save(src / "gen" / "results.npy", mdm_results(samples=samples, repetitions=1, frames=6))
+    return src / "gen" / "results.npy"
+
+
+def rows(src: Path, out: Path, **kwargs) -> list[dict]:
+    """The report's rows of a ``batch.run`` over ``src``'s NumPy files, in order."""
+    report = src.parent / "report.json"
+    batch.run(src, out, kwargs.pop("options", TINY), pattern="**/*.npy", jobs=1, report=report, **kwargs)
+    return json.loads(report.read_text())["files"]
+
+
+def test_a_samples_file_is_a_record_and_an_output_per_sample(tmp_path):
+    src, out = tmp_path / "in", tmp_path / "out"
+    results = samples_dataset(src)
+    np.save(src / "walk.npy", t2m_walk(5))  # one motion beside it: one record, as before
+    np.save(src / "stack.npy", mdm_results(samples=2, repetitions=1, frames=5)["motion"])  # a plain (N, J, 3, F)
+    found = rows(src, out, options=TINY.replace(contacts=True))
+    assert [(Path(r["input"]).name, r["sample"]) for r in found] == \
+        [("results.npy", "00"), ("results.npy", "01"), ("results.npy", "02"), ("stack.npy", "00"),
+         ("stack.npy", "01"), ("walk.npy", None)]
+    for i, row in enumerate(found[:3]):
+        assert row["input"] == str(results) and row["status"] == "rendered"
+        assert row["output"] == str(out / "gen" / f"results_{i:02d}.mp4")
+        assert row["frames"] == row["clip_frames"] == LENGTHS[i] == len(decode(row["output"])[1])
+        assert row["caption"] == f"a person walks forward, take {i}" and row["fps"] == 20
+        assert row["joints"] == 22 and row["skeleton"].startswith("t2m") and row["camera"] == "fit"
+        assert row["contacts"]["feet"] and row["seconds"] > 0
+    assert [(r["frames"], r["caption"]) for r in found[3:]] == [(5, None)] * 3
+    assert found[5]["output"] == str(out / "walk.mp4")
+    assert sorted(tree(out)) == ["gen/results_00.mp4", "gen/results_01.mp4", "gen/results_02.mp4",
+                                 "stack_00.mp4", "stack_01.mp4", "walk.mp4"]
+
+
+@pytest.mark.parametrize("fmt", ["mp4", "png"])
+def test_skip_existing_skips_a_samples_file_only_when_every_output_is_there_and_newer(tmp_path, fmt):
+    src, out = tmp_path / "in", tmp_path / "out"
+    results = samples_dataset(src)
+    assert [r["status"] for r in rows(src, out, fmt=fmt)] == ["rendered"] * 3
+    first = "gen/results_01.mp4" if fmt == "mp4" else "gen/results_01/00000.png"
+    assert len(tree(out)) == (3 if fmt == "mp4" else sum(LENGTHS)) and first in tree(out)
+    before = tree(out)
+    again = rows(src, out, fmt=fmt, skip_existing=True)
+    assert [(r["status"], r["sample"]) for r in again] == [("skipped", "00"), ("skipped", "01"), ("skipped", "02")]
+    assert [r["output"] for r in again] == [str(out / "gen" / (f"results_{i:02d}" + (".mp4" if fmt == "mp4" else
+                                            "/%05d.png"))) for i in range(3)]
+    assert tree(out) == before  # nothing rendered
+    edited = max(before.values()) + 10**9  # as if saved a second after the renders
+    os.utime(results, ns=(edited, edited))
+    assert [r["status"] for r in rows(src, out, fmt=fmt, skip_existing=True)] == ["rendered"] * 3
+    (out / first).unlink()  # one sample's output (a sequence's first frame) gone: the file renders again
+    assert [r["status"] for r in rows(src, out, fmt=fmt, skip_existing=True)] == ["rendered"] * 3
+    assert (out / first).is_file() and temporaries(out) == []
+
+
+def test_numbered_outputs_are_checked_for_clashes_before_any_work(tmp_path):
+    """``results.npy``'s second sample goes to ``results_01.mp4``, which is ``results_01.npy``'s
+    own output: both fail, each naming the other, and neither renders."""
+    src, out = tmp_path / "in", tmp_path / "out"
+    samples_dataset(src, samples=2)
+    np.save(src / "gen" / "results_01.npy", t2m_walk(4))
+    np.save(src / "gen" / "other.npy", t2m_walk(4))
+    found = {Path(r["input"]).name: r for r in rows(src, out)}
+    assert {name: r["status"] for name, r in found.items()} == \
+        {"other.npy": "rendered", "results.npy": "failed", "results_01.npy": "failed"}
+    assert str(out / "gen" / "results_01.mp4") in found["results.npy"]["error"]
+    assert str(src / "gen" / "results_01.npy") in found["results.npy"]["error"]
+    assert str(src / "gen" / "results.npy") in found["results_01.npy"]["error"]
+    assert sorted(tree(out)) == ["gen/other.mp4"]
+
+
+def test_a_samples_file_changed_since_the_plan_fails_before_writing(tmp_path):
+    """The plan named three outputs; the file now holds one motion, whose output was never
+    checked: its worker fails it, before any rendering."""
+    results = samples_dataset(tmp_path)
+    job = plan.Job(str(results), str(tmp_path / "results.mp4"), 0, parts=("00", "01", "02"))
+    np.save(results, t2m_walk(4))
+    (record,) = worker._render(job, TINY, ReadOptions(), renderer=None, conn=None)
+    assert record.status == "failed" and "holds one motion now but held 3 samples" in record.error
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gen"]
+
+
+def test_a_samples_file_that_fails_is_one_record_and_in_a_grid_one_output(tmp_path):
+    src, out = tmp_path / "in", tmp_path / "out"
+    results = samples_dataset(src)
+    grid = rows(src, out, options=TINY.replace(layout="grid"))
+    assert [(r["status"], r["sample"], r["output"]) for r in grid] == \
+        [("rendered", None, str(out / "gen" / "results.mp4"))]
+    assert sorted(tree(out)) == ["gen/results.mp4"]
+    data = mdm_results(samples=3, repetitions=1, frames=6)
+    np.save(results, {**data, "lengths": np.array([6, 0, 2])})  # a sample of no frames: the file is bad
+    (failed,) = rows(src, tmp_path / "out2")
+    assert failed["status"] == "failed" and failed["error"].startswith(f"{results}: lengths must be")
+    assert not (tmp_path / "out2").exists() or tree(tmp_path / "out2") == {}
+
+
 # -- the command line ------------------------------------------------------------------------------
 def test_cli_batch_reports_failures_and_the_summary(tmp_path):
     src, out = tmp_path / "in", tmp_path / "out"
@@ -454,6 +559,16 @@ def test_cli_batch_reports_failures_and_the_summary(tmp_path):
     assert result.returncode == 1 and "Traceback" not in result.stderr, result.stderr
     assert f"{src / 'broken.bvh'}:4:" in result.stderr and "rendered 1, skipped 0, failed 1" in result.stderr
     assert sorted(tree(out)) == ["take.mp4"]
+
+
+def test_cli_batch_says_a_samples_files_warning_once_and_counts_its_samples(tmp_path):
+    src = tmp_path / "in"
+    samples_dataset(src)
+    (tmp_path / "music").mkdir()
+    result = run_bvhrender("batch", src, "-o", tmp_path / "out", "--glob", "**/*.npy", "--size", "64x48", "-j", 1,
+                           "--audio-dir", tmp_path / "music")
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.count("no sound track") == 1 and "rendered 3, skipped 0, failed 0" in result.stderr
 
 
 @pytest.mark.parametrize("args, flag", [(["--glob", "../*.bvh"], "--glob"), (["--shard", "2/2"], "--shard"),

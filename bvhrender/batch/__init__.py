@@ -3,7 +3,7 @@
     plan     which files, where each output goes, which must not be rendered, which are done
     pool     the parent's side: spawned workers, one job each at a time, deaths survived
     worker   a worker process: one GL renderer, a file at a time
-    report   a record per file, the summary, the JSON report
+    report   a record per output (a file's, or each sample's), the summary, the JSON report
 
 Every output appears atomically (a PNG sequence as a whole set), so whatever stops a run (a
 file's failure, Ctrl-C, SIGTERM, a killed worker or parent) leaves each output either as it was
@@ -167,8 +167,14 @@ def run(
     ``targets_dir``: a folder of target points per capture (``a/b.bvh`` takes ``a/b.npy`` there
     where there is one; see ``--targets``); one of the wrong shape fails that file alone.
 
-    ``on_plan(n)`` once the plan is made: n records are to come, through ``on_record(record)``
-    as each file fails or is rendered (files skipped by ``skip_existing`` are only counted);
+    A file of several samples (MDM's results.npy) is rendered as ``render`` renders it, an
+    output per sample (``a/r.mp4`` -> ``a/r_00.mp4``, ...), each with a record, a poster and a
+    card of its own, and skipped only when every one is up to date; its failure is one record.
+    With ``layout="grid"`` it is one output, one record.
+
+    ``on_plan(n)`` once the plan is made: n files are to come, their records through
+    ``on_record(record)`` as each file fails or is rendered (files skipped by ``skip_existing``
+    are only counted);
     ``on_frames(n)`` as frames are done. Ctrl-C (or SIGTERM, SIGHUP) stops the workers, each
     removing its temporaries, and is raised again.
     """
@@ -177,7 +183,8 @@ def run(
     shard = _check_usage(out_dir, fmt, pattern, shard, options, jobs, device, report, audio_dir)
     if targets_dir is not None and not os.path.isdir(targets_dir):
         raise OptionError("targets_dir", f"{os.fspath(targets_dir)!r} is not a folder")
-    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, posters=gallery, targets_dir=targets_dir)
+    the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, posters=gallery, targets_dir=targets_dir,
+                         read=None if options.layout == "grid" else read)
     if report is not None and (replaced := the_plan.replaces(report)) is not None:
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
     if gallery:
@@ -212,7 +219,7 @@ def run(
                     on_frames or (lambda n: None), settled)
     finally:
         plan.remove_empty(made)
-    records.sort(key=lambda r: os.fsencode(r.input))
+    records.sort(key=lambda r: (os.fsencode(r.input), r.sample or ""))
     summary = Summary.of(records, time.perf_counter() - started)
     if report is not None:
         write_report(report, records, summary)

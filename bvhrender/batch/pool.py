@@ -110,7 +110,7 @@ class _Slot:
         if self.job is None:
             return
         for _ in range(_SWEEPS):  # the holder too: a poster is written beside a sequence's folder
-            if not any([files.sweep(f, pid=self.process.pid) for f in {self.job.folder, self.job.holder}]):
+            if not any([files.sweep(f, pid=self.process.pid) for f in {*self.job.folders, self.job.holder}]):
                 break
 
 
@@ -140,7 +140,8 @@ class Pool:
     def run(self, jobs: list[Job], devices: list[int | None], on_frames: Callable[[int], None],
             on_record: Callable[[Record], None]) -> None:
         """Render ``jobs`` in order with a worker per entry of ``devices`` (an EGL device index,
-        or None: the default): ``on_frames(n)`` as frames are done, ``on_record`` per file.
+        or None: the default): ``on_frames(n)`` as frames are done, ``on_record`` per record (a
+        file's, or each of its samples').
         ``RenderError`` when a worker cannot start its renderer."""
         active = [self._start(device) for device in devices]  # the workers not yet told to finish
         queue = deque(jobs)
@@ -164,8 +165,9 @@ class Pool:
                     if queue:
                         active.append(self._start(slot.device))
                     continue
-                if kind == "done":
-                    on_record(payload)
+                if kind == "done":  # a file's records: one, or one per sample
+                    for record in payload:
+                        on_record(record)
                 slot.ready = True
                 slot.hand(queue.popleft() if queue else None)
                 if slot.job is None:

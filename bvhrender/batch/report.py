@@ -1,4 +1,5 @@
-"""What a run did: one ``Record`` per file, a ``Summary`` of them, and the JSON report."""
+"""What a run did: one ``Record`` per output (a file's, or each sample's of a file of several), a
+``Summary`` of them, and the JSON report."""
 
 from __future__ import annotations
 
@@ -17,12 +18,13 @@ RENDERED, SKIPPED, FAILED = "rendered", "skipped", "failed"
 
 # What ``info`` says about a capture, kept per file for the gallery: Record field -> ``describe`` key.
 DETAILS = {"clip_frames": "frames", "fps": "fps", "duration": "duration", "joints": "joints",
-           "up_axis": "up_axis", "units": "units_guess", "caption": "caption"}
+           "up_axis": "up_axis", "units": "units_guess", "caption": "caption", "skeleton": "skeleton"}
 
 
 @dataclass(frozen=True)
 class Record:
-    """One file's line of the report. ``output`` is None when no output name could be made.
+    """One output's line of the report: a file's, or one sample's of a file of several (whose
+    failure is one record, for the file). ``output`` is None when no output name could be made.
     ``frames`` and ``seconds``: what this run rendered, in how long. The rest describe the
     capture as ``info`` does (None where unknown: a failure, or a file skipped with no earlier
     report to take them from), the camera the render used, and the poster, when one was made."""
@@ -45,6 +47,8 @@ class Record:
     contacts: dict | None = None  # with --contacts: the foot-skating measures (contacts.Contacts.summary); only
     # then in the report
     warning: str | None = None  # something amiss that did not stop the file (a missing sound track)
+    skeleton: str | None = None  # a joint array's: which preset it was read with, and why (``info`` says the same)
+    sample: str | None = None  # a file of samples (MDM's results.npy): which one ("00", "01", ...), a record each
 
     def carried(self, earlier: Mapping[str, Any]) -> Record:
         """This skipped record with an earlier report's details of the same file (its rendered

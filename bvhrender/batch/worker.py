@@ -1,8 +1,9 @@
 """A batch worker process: one GL renderer, then jobs from the parent over a pipe, one at a time.
 
 Messages to the parent: ("ready", None) or ("fatal", message) once, then per job any number of
-("frames", n) and one ("done", Record). A file's failure is its record; only a renderer that
-cannot start is fatal, as every file would fail the same way.
+("frames", n) and one ("done", [Record, ...]): the file's record, or one per sample of a file of
+several. A file's failure is its one record; only a renderer that cannot start is fatal, as
+every file would fail the same way.
 
 Stopping: Ctrl-C is the parent's (SIGINT never reaches a worker); the parent's SIGTERM, or a closed
 terminal's SIGHUP, raises ``KeyboardInterrupt`` at the render's next frame, inside the
@@ -14,15 +15,17 @@ from __future__ import annotations
 
 import signal
 import time
+from dataclasses import replace
 from multiprocessing.connection import Connection
 
 from .. import contacts, poster, signals
 from ..encode import GIF_MAX_FPS
-from ..errors import BVHRenderError
+from ..errors import BVHRenderError, InputError
 from ..gl import Renderer
 from ..info import describe
+from ..motion import Motion
 from ..options import ReadOptions, RenderOptions
-from ..pipeline import render
+from ..pipeline import Written, render
 from ..readers import Samples, load
 from .plan import Job
 from .report import RENDERED, SKIPPED, Record, details, failure
@@ -62,36 +65,64 @@ class _FrameReporter:
             self.sent, self.at = done, now
 
 
-def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Renderer, conn: Connection) -> Record:
-    """One file to its record (with what ``info`` says of it), and its poster when the job has
-    one; for a job that only ``describes`` (its output is up to date), the details and poster
-    alone. Nothing is removed first: the sink replaces the output only once the new one is
-    complete, so a failed re-render leaves the old output as it was."""
+def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Renderer, conn: Connection) -> list[Record]:
+    """One file to its records: one, or one per sample of a file of several, each with what
+    ``info`` says of its clip and its poster when the job has posters; for a job that only
+    ``describes`` (its outputs are up to date), the details and posters alone. A failure is one
+    record, the file's. Nothing is removed first: the sink replaces an output only once the new
+    one is complete, so a failed re-render leaves the old outputs as they were."""
     started = time.perf_counter()
     try:
         if job.targets is not None:  # a targets file of the wrong shape fails this file alone
             options = options.replace(targets=job.targets)
-        clip = load(job.input, read)
+        loaded = load(job.input, read)
+        _check_parts(job, loaded, options)
         options = options if job.audio is None else options.replace(audio=job.audio)
-        several = isinstance(clip, Samples)  # rendered as ``render`` renders them, an output each: none to describe
-        stats = None if job.describes else render(job.input if several else clip, job.output, options, read=read,
-                                                 renderer=renderer, progress=_FrameReporter(conn))
-        about = {} if several else details(describe(clip))
-        made = None if several else job.poster
-        if made is not None:
-            poster.write(made, clip, options, renderer, GIF_MAX_FPS if job.output.endswith(".gif") else None)
-        measures = (contacts.of_clip(clip.select(options.start, options.end)).summary()
-                    if options.contacts and stats is not None and not several else None)
+        stats = None if job.describes else render(loaded, job.output, options, read=read, renderer=renderer,
+                                                 progress=_FrameReporter(conn))
+        clips = list(loaded) if job.parts else [loaded]
+        gif = GIF_MAX_FPS if job.output.endswith(".gif") else None
+        records = [_record(job.input, clip, output, made, tag, stats.each[i] if stats else None, options, renderer,
+                           gif) for i, (clip, (output, made, tag)) in enumerate(zip(clips, job.each()))]
     except Exception as e:  # one bad file never stops the rest
-        if job.describes:  # its output stands: still skipped, saying why its details are missing
-            error = failure(job.input, job.output, e).error
-            return Record(job.input, job.output, SKIPPED, f"{error} (no details for the gallery)")
-        return failure(job.input, job.output, e, time.perf_counter() - started)
-    seconds = round(time.perf_counter() - started, 3)
-    if stats is None:
-        return Record(job.input, job.output, SKIPPED, None, 0, seconds, **about, poster=made)
-    return Record(job.input, job.output, RENDERED, None, stats.frames, seconds, **about, camera=stats.camera,
-                  poster=made, contacts=measures)
+        if job.describes:  # its outputs stand: still skipped, saying why their details are missing
+            error = f"{failure(job.input, job.output, e).error} (no details for the gallery)"
+            return [Record(job.input, output, SKIPPED, error, sample=tag) for output, _, tag in job.each()]
+        return [failure(job.input, job.output, e, time.perf_counter() - started)]
+    if not job.parts:  # a file's one output: its record has the whole time, reading included
+        records[0] = replace(records[0], seconds=round(time.perf_counter() - started, 3))
+    return records
+
+
+def _check_parts(job: Job, loaded: Motion | Samples, options: RenderOptions) -> None:
+    """``InputError`` when the file no longer holds the samples the run planned outputs for (it
+    was replaced meanwhile): other names were checked than it would write."""
+    parts = tuple(c.part for c in loaded) if isinstance(loaded, Samples) and options.layout != "grid" else ()
+    if parts != job.parts:
+        held = lambda tags: f"{len(tags)} samples" if tags else "one motion"  # noqa: E731
+        raise InputError(f"holds {held(parts)} now but held {held(job.parts)} when the run began (it changed "
+                         "meanwhile): run again", job.input)
+
+
+def _record(source: str, clip: Motion | Samples, output: str, made: str | None, tag: str | None,
+            written: Written | None, options: RenderOptions, renderer: Renderer, max_fps: float | None) -> Record:
+    """The record of one output: ``clip``'s details (none for samples drawn as one grid), its
+    poster ``made`` (None: none wanted), and what its render did (``written``; None: not
+    rendered, only described)."""
+    started = time.perf_counter()
+    if isinstance(clip, Samples):
+        about, made, measures = {}, None, None
+    else:
+        about = details(describe(clip))
+        if made is not None:
+            poster.write(made, clip, options, renderer, max_fps)
+        measures = (contacts.of_clip(clip.select(options.start, options.end)).summary()
+                    if options.contacts and written is not None else None)
+    seconds = time.perf_counter() - started + (written.seconds if written is not None else 0.0)
+    if written is None:
+        return Record(source, output, SKIPPED, None, 0, round(seconds, 3), **about, poster=made, sample=tag)
+    return Record(source, output, RENDERED, None, written.frames, round(seconds, 3), **about, camera=written.camera,
+                  poster=made, contacts=measures, sample=tag)
 
 
 def serve(conn: Connection, options: RenderOptions, read: ReadOptions, device: int | None) -> None:

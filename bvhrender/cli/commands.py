@@ -116,7 +116,13 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
             bar.say(f"no files to render: none match {pattern} under {in_dir}" if not skip_existing
                     else "nothing to render: every output is up to date")
 
+    last: str | None = None  # the file of the last record: a file of samples has one per sample, in a row
+
     def recorded(record) -> None:
+        nonlocal last
+        if record.input == last:
+            return  # another sample of the same file: the same messages, the file already counted
+        last = record.input
         if record.error:
             bar.say(record.error)
         if record.warning:
