@@ -31,7 +31,7 @@ from .batch.report import FOLDER, PAGE, kept_reports, read_kept
 from .errors import BVHRenderError, OptionError
 
 _KEPT = ("status", "error", "frames", "seconds", "clip_frames", "fps", "duration", "joints", "up_axis", "units",
-         "camera")
+         "camera", "sample", "skeleton")
 _UNSAFE_IN_SCRIPT = {"<": "\\u003c", ">": "\\u003e", "&": "\\u0026", "\u2028": "\\u2028", "\u2029": "\\u2029"}
 _SLOT = re.compile(r"\{\{(\w+)\}\}")
 GENERATOR = '<meta name="generator" content="bvhrender gallery">'  # in every page: how a rebuild knows its own
@@ -68,13 +68,15 @@ def _media(output: str, page_dir: Path) -> dict[str, Any]:
 
 
 def cards(entries: Iterable[Mapping[str, Any]], page_dir: str | os.PathLike) -> list[dict[str, Any]]:
-    """The page's data: one card per report entry (``read_kept``'s), paths relative to ``page_dir``.
+    """The page's data: one card per report entry (``read_kept``'s: a file's, or a sample's of a
+    file of several), paths relative to ``page_dir``.
     A failed file's card has no media: its output, if any, is an earlier run's."""
     page_dir = Path(os.path.abspath(page_dir))
     made = []
     for entry in entries:
         card = {key: _text(entry.get(key)) for key in _KEPT}
-        card["name"] = _text(os.path.basename(entry["input"]))
+        sample = entry.get("sample")  # one of a file's several samples: a card each, told apart by number
+        card["name"] = _text(os.path.basename(entry["input"]) + (f" #{sample}" if isinstance(sample, str) else ""))
         card["input"] = _text(entry["input"])
         caption = entry.get("caption") or entry.get("title")  # a generated sample's prompt
         card["caption"] = _text(caption) if isinstance(caption, str) else None

@@ -96,6 +96,35 @@ def test_a_generated_samples_caption_reaches_its_card(tmp_path):
     assert card["poster"] == "results.poster.png"
 
 
+@pytest.mark.parametrize("first", ["gallery", "plain"])
+def test_each_sample_of_a_results_file_is_a_card_with_its_caption(tmp_path, first):
+    """Rendered with ``--gallery``, or without it first (then the ``--skip-existing --gallery``
+    run describes the samples: details and posters, no render); a ``--skip-existing`` rerun
+    renders nothing and keeps every card."""
+    src, out = tmp_path / "samples", tmp_path / "out"
+    src.mkdir()
+    np.save(src / "results.npy", mdm_results(samples=3, repetitions=1, frames=8))
+    args = ("--gallery",) if first == "gallery" else ()
+    made = run_bvhrender("batch", src, "-o", out, "--glob", "*.npy", "--size", SIZE, "-q", "-j", 1, *args)
+    assert made.returncode == 0, made.stderr
+    videos = {p.name: p.stat().st_mtime_ns for p in out.glob("*.mp4")}
+    assert sorted(videos) == ["results_00.mp4", "results_01.mp4", "results_02.mp4"]
+    for status in ["rendered"] * (first == "gallery") + ["skipped", "skipped"]:
+        if status == "skipped":
+            result = batch(src, out, "--glob", "*.npy", "--skip-existing")
+            assert result.returncode == 0, result.stderr
+        cards = page_data(out / "index.html")
+        assert [(c["name"], c["sample"], c["src"], c["poster"], c["status"]) for c in cards] == \
+            [(f"results.npy #{i:02d}", f"{i:02d}", f"results_{i:02d}.mp4", f"results_{i:02d}.poster.png", status)
+             for i in range(3)]
+        assert [c["caption"] for c in cards] == [f"a person walks forward, take {i}" for i in range(3)]
+        assert [c["clip_frames"] for c in cards] == [8, 6, 4] and {c["joints"] for c in cards} == {22}
+        assert kept(out)["summary"]["frames"] == (sum([8, 6, 4]) if status == "rendered" else 0)
+    assert {p.name: p.stat().st_mtime_ns for p in out.glob("*.mp4")} == videos  # never rendered again
+    for i in range(3):
+        assert iio.imread(out / f"results_{i:02d}.poster.png").std() > 5
+
+
 def test_inlined_data_cannot_close_its_script_block():
     text = gallery.script_json({"caption": CAPTION, "sep": "a\u2028b\u2029c"})
     assert not re.search("[<>&\u2028\u2029]", text)

@@ -259,7 +259,7 @@
     $(".error", viewer).textContent = c.error || "";
     const rows = [["status", c.status], ["path", c.path], ["input", c.input], ["frames", c.clip_frames],
       ["duration", c.duration != null && fixed(c.duration, 3) + " s"], ["frame rate", c.fps != null && fixed(c.fps, 3) + " fps"],
-      ["joints", c.joints], ["up axis", c.up_axis && c.up_axis.toUpperCase()], ["units", c.units],
+      ["joints", c.joints], ["skeleton", c.skeleton], ["up axis", c.up_axis && c.up_axis.toUpperCase()], ["units", c.units],
       ["camera", c.camera], ["rendered", c.frames ? `${c.frames} frames in ${fixed(c.seconds, 2)} s` : null]];
     const dl = $(".info", viewer);
     dl.replaceChildren();
