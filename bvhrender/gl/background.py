@@ -41,6 +41,15 @@ def clip_rect(rect, width: int, height: int) -> Rect | None:
     return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
 
 
+def clear_depth(target, viewport: tuple[int, int, int, int] | None = None) -> None:
+    """Depth reset (inside ``viewport``) and colour left alone: the copy that follows writes
+    it, and a CPU rasteriser's clear of both costs about twice one of depth alone."""
+    target.color_mask = (False,) * 4
+    target.clear(depth=1.0, viewport=viewport)
+    target.color_mask = (True,) * 4
+    target.use()  # moderngl hands a mask to GL when a framebuffer is cleared or used, not when set
+
+
 def shadow_reach(radius: np.ndarray, height: np.ndarray, size: float) -> np.ndarray:
     """How far from its axis a capsule's shadow reaches on the floor (shaders/shadow_reach.glsl)."""
     return radius + SHADOW_SPREAD * np.clip(height, 0, SHADOW_HEIGHT * size) + SHADOW_BASE * size
@@ -171,7 +180,7 @@ class Background:
         ``texture`` made the same (the shadows read it); depth reset. Whole-frame copies: on a
         CPU rasteriser a scissored one costs ~10 ns a pixel, an unscissored one a memory copy."""
         self.ctx.scissor = None
-        target.clear(depth=1.0)
+        clear_depth(target)
         self.ctx.copy_framebuffer(target, self._base_fbo)
         for t in plan.lines:
             self.passes.grid(t)
@@ -189,11 +198,11 @@ class Background:
             self.ctx.scissor = box(rect)
             self.passes.restore(self.texture)
         elif (rect[2] - rect[0]) * (rect[3] - rect[1]) > _WHOLE * self.width * self.height:
-            target.clear(depth=1.0)  # the frame is the background outside rect: copy it all
+            clear_depth(target)  # the frame is the background outside rect: copy it all
             self.ctx.copy_framebuffer(target, self._fbo)
         else:
             self.ctx.scissor = box(rect)
-            target.clear(depth=1.0, viewport=box(rect))
+            clear_depth(target, box(rect))
             self.ctx.copy_framebuffer(target, self._fbo)
         self.ctx.scissor = None
 
