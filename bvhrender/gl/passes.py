@@ -17,6 +17,7 @@ bound, inside the scissor box it is given.
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 from importlib import resources
 
 import numpy as np
@@ -33,6 +34,8 @@ SHADOW_SPREAD = 0.30
 SHADOW_BASE = 0.02
 SHADOW_STRENGTH = 0.55
 LIGHT = np.array([-0.45, 0.75, 0.55]) / np.linalg.norm([-0.45, 0.75, 0.55])  # in camera space
+
+_LABELS_KEPT = 64  # label textures kept on the GPU, the least recently drawn released first
 
 _INCLUDE = re.compile(r'^#include "([\w.]+)"$', re.MULTILINE)
 
@@ -63,11 +66,20 @@ def matrix_bytes(m: np.ndarray) -> bytes:
 
 
 def floor_axes(up) -> tuple[np.ndarray, np.ndarray]:
-    """Two orthonormal axes spanning the floor, in a fixed order (the grid's u and v)."""
-    up = np.asarray(up, float)
+    """Two orthonormal axes spanning the floor, in a fixed order (the grid's u and v), read-only."""
+    return _floor_axes(tuple(float(v) for v in up))
+
+
+@lru_cache(maxsize=8)
+def _floor_axes(up: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """(Asked for by every tile of every frame, of a handful of up vectors: kept.)"""
+    up = np.asarray(up)
     axis_u = np.cross(up, [1.0, 0.0, 0.0] if abs(up[0]) < 0.9 else [0.0, 1.0, 0.0])
     axis_u /= np.linalg.norm(axis_u)
-    return axis_u, np.cross(up, axis_u)
+    axes = axis_u, np.cross(up, axis_u)
+    for axis in axes:
+        axis.flags.writeable = False
+    return axes
 
 
 def grid_reach(t: Tile) -> float:
@@ -110,11 +122,12 @@ class Passes:
         shadow["u_strength"] = SHADOW_STRENGTH
         self.bodies: BodyPass | None = None  # compiled on the first body drawn
         self._lit = [self.programs["impostor"]]  # the programs using shading.glsl
+        self._names: dict[int, set[str]] = {}  # each program's member names, by GL name
         self._shading({"u_light": tuple(LIGHT)})
         self._capacity = 0
         self._instances = None
         self._instance_vaos: dict = {}
-        self._label_tex = None
+        self._label_textures: dict[tuple, object] = {}  # by the mask's shape and bytes
         self._figure_key: tuple | None = None  # the camera and stage the figure uniforms hold
 
     def _program(self, vert: str, frag: str | None, defines: dict[str, str] | None = None, *,
@@ -140,9 +153,8 @@ class Passes:
                   "u_axis_v": tuple(axis_v), "u_ground": stage.ground, "u_centre": tuple(t.centre),
                   "u_fade": t.fade, "u_spacing": stage.spacing, "u_bg": tuple(stage.background),
                   "u_floor": tuple(floor), "u_line": tuple(line)}
-        for name, value in values.items():
-            if name in p:
-                p[name] = value
+        for name in self._uniforms(p) & values.keys():
+            p[name] = values[name]
         p["u_cam_rot"].write(matrix_bytes(cam.view()[:3, :3].T))
 
     def ground(self, t: Tile) -> None:
@@ -217,7 +229,7 @@ class Passes:
         gl, ctx = self.gl, self.ctx
         if t.bodies and self.bodies is None:
             self.bodies = BodyPass(ctx, self._program)
-            self._lit += [self.bodies.skin, self.bodies.mesh, self.bodies.fins]
+            self._lit += [self.bodies.skin, *self.bodies.mesh.values(), *self.bodies.fins.values()]
             self._shading({"u_light": tuple(LIGHT)})
             self._figure_key = None  # their camera uniforms too
         self._upload(t.rows)
@@ -276,26 +288,38 @@ class Passes:
     def _shading(self, values: dict) -> None:
         """shading.glsl's uniforms, in each program that uses them."""
         for p in self._lit:
-            for name, value in values.items():
-                if name in p:
-                    p[name] = value
+            for name in self._uniforms(p) & values.keys():
+                p[name] = values[name]
+
+    def _uniforms(self, p) -> set[str]:
+        """The names ``p`` has (``name in program`` walks all of them, each time)."""
+        names = self._names.get(p.glo)
+        if names is None:
+            names = self._names[p.glo] = set(p)
+        return names
+
+    def _label_texture(self, mask: np.ndarray):
+        """The texture of a label's mask, made the first time that text is drawn: a caption or
+        a tile's name is the same every frame (a grid of samples draws twenty a frame)."""
+        key = (mask.shape, np.ascontiguousarray(mask).tobytes())
+        tex = self._label_textures.pop(key, None)
+        if tex is None:
+            tex = self.ctx.texture(mask.shape[::-1], 1, np.clip(mask * 255 + 0.5, 0, 255).astype(np.uint8).tobytes())
+            tex.filter = (self.gl.NEAREST, self.gl.NEAREST)
+        self._label_textures[key] = tex  # the most recent last
+        while len(self._label_textures) > _LABELS_KEPT:
+            self._label_textures.pop(next(iter(self._label_textures))).release()
+        return tex
 
     def label(self, lab: Label, rect: tuple[int, int, int, int]) -> None:
         """One label's text, drop shadow first, blended over the frame inside ``rect``."""
         gl, ctx = self.gl, self.ctx
-        mh, mw = lab.mask.shape
-        if self._label_tex is None or self._label_tex.size != (mw, mh):
-            if self._label_tex is not None:
-                self._label_tex.release()
-            self._label_tex = ctx.texture((mw, mh), 1)
-            self._label_tex.filter = (gl.NEAREST, gl.NEAREST)
-        self._label_tex.write(np.ascontiguousarray(np.clip(lab.mask * 255 + 0.5, 0, 255), np.uint8))
         ctx.disable(gl.DEPTH_TEST)
         ctx.enable(gl.BLEND)
         ctx.blend_func = gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA
         ctx.scissor = box(rect)
         p = self.programs["label"]
-        self._label_tex.use(0)
+        self._label_texture(lab.mask).use(0)
         p["u_mask"] = 0
         p["u_origin"] = (lab.x, lab.y)
         p["u_color"] = tuple(lab.color)
