@@ -58,15 +58,18 @@ def _header(f: BinaryIO) -> tuple[tuple[int, ...], np.dtype] | None:
     return shape, dtype
 
 
-def _read_npy(f: BinaryIO, where: str) -> Any:
-    """One ``.npy`` stream: its array, or for an object array the data its pickle holds."""
+def _read_npy(f: BinaryIO, where: str, data: bool = True) -> Any:
+    """One ``.npy`` stream: its array, or for an object array the data its pickle holds; with
+    ``data=False`` a plain array's header alone, read into a stand-in (``read``)."""
     try:
         start = f.tell()
         header = _header(f)
         dtype = None if header is None else header[1]
         if dtype is not None and dtype.hasobject:
-            data = SafeUnpickler(f, where).load()
-            return data.item() if isinstance(data, np.ndarray) and data.shape == () else data
+            found = SafeUnpickler(f, where).load()
+            return found.item() if isinstance(found, np.ndarray) and found.shape == () else found
+        if header is not None and not data:
+            return np.broadcast_to(np.zeros((), dtype), header[0])  # its shape and dtype, no memory
         f.seek(start)  # the magic again, for numpy's own reader
         return np.lib.format.read_array(f, allow_pickle=False)
     except InputError:
@@ -76,43 +79,34 @@ def _read_npy(f: BinaryIO, where: str) -> Any:
         raise InputError(f"not a readable .npy array ({reason})", where) from None
 
 
-def read(path: str | os.PathLike) -> Any:
+def read(path: str | os.PathLike, data: bool = True) -> Any:
     """The content of an ``.npy`` file (an array, or a pickled object's plain data) or of an
-    ``.npz`` archive (a dict of name to array or data)."""
+    ``.npz`` archive (a dict of name to array or data). ``data=False``: each plain array's data
+    is left unread, a read-only stand-in of its shape and dtype in its place (no memory; a
+    pickle is read whole), enough to survey a dataset at the cost of its headers."""
     where = os.fspath(path)
     try:
         with open(path, "rb") as f:
             head = f.read(6)
             f.seek(0)
             if head.startswith(b"PK"):
-                return _read_npz(f, where)
+                return _read_npz(f, where, data)
             if head != b"\x93NUMPY":
                 raise InputError("not a NumPy .npy or .npz file", where)
-            return _read_npy(f, where)
+            return _read_npy(f, where, data)
     except OSError as e:
         raise InputError(f"cannot read: {e.strerror}", where) from None
 
 
-def shape_of(path: str | os.PathLike) -> tuple[int, ...] | None:
-    """The shape of the plain array in an ``.npy`` file, from its header alone (so a dataset can
-    be surveyed without reading it); None for anything else (a pickle, an archive, an unreadable
-    file: ``read`` says why)."""
-    try:
-        with open(path, "rb") as f:
-            header = _header(f)
-    except Exception:  # not an .npy at all, or a malformed one: reading it says which
-        return None
-    return None if header is None or header[1].hasobject else tuple(header[0])
-
-
-def _read_npz(f: BinaryIO, where: str) -> dict[str, Any]:
+def _read_npz(f: BinaryIO, where: str, data: bool = True) -> dict[str, Any]:
     try:
         with zipfile.ZipFile(f) as archive:
             out = {}
             for member in archive.namelist():
                 if member.endswith(".npy"):
-                    with archive.open(member) as m:
-                        out[member[:-4]] = _read_npy(io.BytesIO(m.read()), f"{where}[{member[:-4]}]")
+                    with archive.open(member) as m:  # a header is read from the stream, an array from its bytes
+                        stream = io.BytesIO(m.read()) if data else m
+                        out[member[:-4]] = _read_npy(stream, f"{where}[{member[:-4]}]", data)
             return out
     except InputError:
         raise

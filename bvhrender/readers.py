@@ -100,17 +100,15 @@ def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarr
 def count_samples(path: str | os.PathLike, read: ReadOptions) -> int | None:
     """How many samples ``load(path, read)`` gives, so their outputs can be named before any is
     read in full: None for one motion (a BVH, an array, a file with ``sample`` chosen) and for
-    a file that cannot be read as either (``load`` says why). A plain ``.npy`` is judged by
-    its header; a pickle or an archive is read, but no clip is made."""
+    a file that cannot be read as either (``load`` says why). Only the arrays' headers are
+    read (a pickle whole), and no clip is made."""
     if read.sample is not None or not is_array_file(path):
         return None
-    shape = arrays.shape_of(path) if read.key is None else None
-    if shape is None:
-        try:
-            found = _motion_data(arrays.read(path), read, os.fspath(path))
-        except (InputError, OptionError):
-            return None
-        shape = getattr(found.get("motion"), "shape", None) if isinstance(found, Mapping) else None
+    try:
+        found = _motion_data(arrays.read(path, data=False), read, os.fspath(path))
+    except (InputError, OptionError):
+        return None
+    shape = getattr(found.get("motion"), "shape", None) if isinstance(found, Mapping) else None
     return shape[0] if shape is not None and _layout(shape) == "samples" and shape[0] > 0 else None
 
 

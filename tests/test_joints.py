@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import json
 import pickle
+import tracemalloc
 
 import numpy as np
 import pytest
 
 import bvhrender
-from bvhrender import skeletons
+from bvhrender import readers, skeletons
 from bvhrender.errors import InputError, OptionError
 from bvhrender.features import decode as decode_features
 
@@ -90,6 +91,28 @@ def test_mdm_results_give_every_sample_trimmed_and_captioned(tmp_path):
     assert clips[4].caption == "a person walks forward, take 4" and clips[4].name == "results_04"
     one = bvhrender.load(tmp_path / "results.npy", sample=4)
     assert isinstance(one, bvhrender.JointClip) and len(one) == 18
+
+
+def test_samples_are_counted_from_headers_as_load_would_give_them(tmp_path):
+    """``count_samples`` (batch names every output before any render) agrees with ``load`` for
+    each way of storing samples, without reading a plain array's data (a 26 MB stack costs its
+    header), and says None for one motion, a chosen sample and a file that is not one."""
+    data = mdm_results(samples=3, repetitions=2, frames=6)
+    np.save(tmp_path / "results.npy", data)
+    np.save(tmp_path / "stack.npy", np.zeros((50, 22, 3, 2000), np.float32))
+    np.savez_compressed(tmp_path / "packed.npz", motion=data["motion"], lengths=data["lengths"])
+    np.savez(tmp_path / "one.npz", x=t2m_walk(5))
+    (tmp_path / "junk.npy").write_bytes(b"\x93NUMPY junk")
+    read = bvhrender.ReadOptions()
+    tracemalloc.start()
+    counts = {p.name: readers.count_samples(p, read) for p in sorted(tmp_path.iterdir())}
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert counts == {"junk.npy": None, "one.npz": None, "packed.npz": 6, "results.npy": 6, "stack.npy": 50}
+    assert peak < 2_000_000
+    assert len(bvhrender.load(tmp_path / "packed.npz")) == 6
+    assert readers.count_samples(tmp_path / "results.npy", read.replace(sample=1)) is None
+    assert readers.count_samples(WALK, read) is None
 
 
 def test_results_render_one_output_per_sample_beside_the_named_one(tmp_path):
