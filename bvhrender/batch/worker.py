@@ -81,9 +81,10 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
         stats = None if job.describes else render(loaded, job.output, options, read=read, renderer=renderer,
                                                  progress=_FrameReporter(conn))
         clips = list(loaded) if job.parts else [loaded]
+        written = (None,) * len(clips) if stats is None else stats.each
         gif = GIF_MAX_FPS if job.output.endswith(".gif") else None
-        records = [_record(job.input, clip, output, made, tag, stats.each[i] if stats else None, options, renderer,
-                           gif) for i, (clip, (output, made, tag)) in enumerate(zip(clips, job.each()))]
+        records = [_record(job.input, clip, output, made, tag, done, options, renderer, gif)
+                   for clip, done, (output, made, tag) in zip(clips, written, job.each())]
     except Exception as e:  # one bad file never stops the rest
         if job.describes:  # its outputs stand: still skipped, saying why their details are missing
             error = f"{failure(job.input, job.output, e).error} (no details for the gallery)"
@@ -99,9 +100,12 @@ def _check_parts(job: Job, loaded: Motion | Samples, options: RenderOptions) -> 
     was replaced meanwhile): other names were checked than it would write."""
     parts = tuple(c.part for c in loaded) if isinstance(loaded, Samples) and options.layout != "grid" else ()
     if parts != job.parts:
-        held = lambda tags: f"{len(tags)} samples" if tags else "one motion"  # noqa: E731
-        raise InputError(f"holds {held(parts)} now but held {held(job.parts)} when the run began (it changed "
+        raise InputError(f"holds {_held(parts)} now but held {_held(job.parts)} when the run began (it changed "
                          "meanwhile): run again", job.input)
+
+
+def _held(parts: tuple[str, ...]) -> str:
+    return f"{len(parts)} samples" if parts else "one motion"
 
 
 def _record(source: str, clip: Motion | Samples, output: str, made: str | None, tag: str | None,

@@ -104,7 +104,10 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
                   skip_existing: bool, report: str | None, gallery: bool, targets_dir: str | None,
                   audio_dir: str | None, options: RenderOptions, read: ReadOptions, quiet: bool,
                   device: int | str | None) -> None:
-    """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed."""
+    """Render every BVH file under IN_DIR into OUT_DIR, in parallel; exit 1 if any failed.
+
+    A file of several samples (MDM's results.npy, with --glob '**/*.npy') renders an output per
+    sample, NAME_00.mp4, NAME_01.mp4, ..., each with its own record and gallery card."""
     from .. import batch
     from ..progress import Bar
 
