@@ -6,7 +6,8 @@ frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only (the 
 pre-rendered, rgb24 through the same x264 settings), end to end, and the ratio end-to-end /
 encode-only; end to end with the overlays ``--trail root --trail feet --contacts`` and the
 skinned ``--style body`` (render-only, end to end, and its ratio to the same encode-only; still
-camera). Then a faithful minimal
+camera); at 640x480, two captures ``--layout side`` and ``overlay`` against their own
+encode-only, and the whole command from process start on a 3,000-frame capture. Then a faithful minimal
 matplotlib 3-D animation (skipped when matplotlib is missing), the time of a 10-frame clip from
 process start, and peak memory for a 100,000-frame 60-joint synthetic clip.
 
@@ -31,6 +32,8 @@ CAPTURE = ROOT.parent / "shared" / "bvh" / "pymo_emotional_walk_120fps_xyz.bvh"
 FALLBACK = ROOT / "fixtures" / "bvhtoolbox_walk01_sci_e007.bvh"
 SIZES = ((640, 480), (1280, 720))
 OVERLAYS = dict(trail=("root", "feet"), contacts=True)  # the issue's overlay benchmark
+LAYOUTS = ("side", "overlay")  # two captures in one video (the capture and the fixture walk)
+LONG_FRAMES = 3000  # the command from process start is timed on a capture this long
 
 
 def render_only(clip, opts, renderer) -> float:
@@ -60,6 +63,24 @@ def end_to_end(clip, opts, renderer, out) -> float:
 
     stats = bvhrender.render(clip, out, opts, renderer=renderer)
     return stats.frames / stats.seconds
+
+
+def long_capture(path: Path, frames: int, out: Path) -> Path:
+    """``path``'s motion repeated to ``frames`` frames, as a BVH file (the CLI reads files)."""
+    head, motion = path.read_text().split("MOTION", 1)
+    lines = motion.strip().splitlines()
+    rate, values = lines[1], lines[2:]
+    values = (values * (-(-frames // len(values))))[:frames]
+    out.write_text(f"{head}MOTION\nFrames: {frames}\n{rate}\n" + "\n".join(values) + "\n")
+    return out
+
+
+def command_fps(path: Path, width: int, height: int, out: str, frames: int) -> float:
+    """Frames/s of ``bvhrender CLIP -o out.mp4``, process start and exit included."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "bvhrender", os.fspath(path), "-o", out, "--size", f"{width}x{height}",
+                    "--camera", "fit"], check=True, capture_output=True)
+    return frames / (time.perf_counter() - start)
 
 
 def _chains(parents: np.ndarray) -> list[list[int]]:
@@ -198,6 +219,13 @@ def main() -> None:
     images = {(size, cam): list(bvhrender.frames(clip, RenderOptions(width=size[0], height=size[1], camera=cam),
                                                  renderer=renderer))
               for size in sizes for cam in cameras}
+    w0, h0 = sizes[0]
+    pair = [clip, bvhrender.load(FALLBACK)]
+    layouts = {layout: RenderOptions(width=w0, height=h0, camera="fit", layout=layout) for layout in LAYOUTS}
+    for layout, opts in layouts.items():
+        images[layout] = list(bvhrender.frames(pair, opts, renderer=renderer))
+    long = long_capture(path, LONG_FRAMES, Path(tmp, "long.bvh"))
+    images["long"] = list(bvhrender.frames(long, RenderOptions(width=w0, height=h0, camera="fit"), renderer=renderer))
 
     results: dict[tuple, dict[str, list[float]]] = {s: {} for s in sizes}
     for _ in range(repeats):
@@ -213,6 +241,13 @@ def main() -> None:
             r.setdefault("overlays render-only", []).append(render_only(clip, opts.replace(**OVERLAYS), renderer))
             r.setdefault("body render-only", []).append(render_only(clip, opts.replace(style="body"), renderer))
             r.setdefault("body end-to-end", []).append(end_to_end(clip, opts.replace(style="body"), renderer, out))
+            if (w, h) != (w0, h0):
+                continue
+            for layout, lopts in layouts.items():
+                r.setdefault(f"{layout} encode-only", []).append(encode_only(images[layout], w, h, clip.fps, out))
+                r.setdefault(f"{layout} end-to-end", []).append(end_to_end(pair, lopts, renderer, out))
+            r.setdefault("3,000 encode-only", []).append(encode_only(images["long"], w, h, clip.fps, out))
+            r.setdefault("3,000 from start", []).append(command_fps(long, w, h, out, LONG_FRAMES))
     del images
     print(f"\nframes/s, median of {repeats} interleaved runs (min-max); encode-only: the same frames, "
           "rendered beforehand, as rgb24 through the same x264:")
@@ -230,6 +265,12 @@ def main() -> None:
               "--trail root --trail feet --contacts)")
         body = [a / b for a, b in zip(r["body end-to-end"], r["fit encode-only"])]
         print(f"    {'body/encode-only':22s} {statistics.median(body):7.2f}   (target >= 0.75)")
+        for name, what in [(layout, f"--layout {layout}, two captures") for layout in LAYOUTS] + [
+                ("3,000", "the command from process start, a 3,000-frame capture")]:
+            if f"{name} encode-only" in r:
+                ends = r[f"{name} from start" if name == "3,000" else f"{name} end-to-end"]
+                ratio = [a / b for a, b in zip(ends, r[f"{name} encode-only"])]
+                print(f"    {name + ' e2e/encode-only':22s} {statistics.median(ratio):7.2f}   (target >= 0.95; {what})")
     renderer.release()
 
     mpl = matplotlib_fps(clip, 640, 480, out)
