@@ -8,6 +8,14 @@ one standalone EGL context and reads the pixels back.
 
 A frame is a handful of draw calls whatever the joint count, per tile: the background restored
 where the last frame drew and this one will, the shadows, the figure, then the labels.
+
+What a CPU rasteriser (Mesa's llvmpipe) charges, which shaped this package:
+- both sides of a branch, for every pixel: a shader that would branch on what a draw or a
+  region decides is built twice instead (the yuv planes, the textured body);
+- a whole-frame copy or clear is a memory copy, a scissored one ~10 ns a pixel; a clear of
+  depth alone costs half one of colour and depth;
+- per triangle and per 4x4 block touched: long thin or tiny triangles (grid lines, a body's
+  faces, trail links) cost several times the pixels they cover.
 """
 
 from __future__ import annotations
@@ -17,7 +25,7 @@ import threading
 from .. import signals
 from ..errors import OptionError
 from ..frame import Frame
-from .background import Background, clip_rect, footprint, union
+from .background import Background, clip_rect, footprint
 from .passes import Passes
 from .platform import create_context, default_device, device_count
 from .readback import Readback, yuv_possible
@@ -134,9 +142,7 @@ class Renderer:
         w, h = self.width, self.height
         rects = [footprint(t) for t in frame.tiles]
         labels = [(lab, clip_rect(lab.rect, w, h)) for lab in frame.labels if lab.mask.size]
-        drawn = None
-        for rect in rects + [r for _, r in labels]:
-            drawn = union(drawn, rect)
+        drawn = [r for r in rects + [r for _, r in labels] if r is not None]
         plan = self._background.update(frame, drawn, direct=not self.msaa)
         self.ctx.enable_only(self._passes.gl.DEPTH_TEST)
         self.ctx.depth_func = "1"  # the restore writes the far plane's depth wherever it draws
@@ -144,7 +150,7 @@ class Renderer:
         if plan.lines:
             self._background.redraw_floor(self._draw_fbo, plan)
         self._background.restore(self._draw_fbo, plan.restore, multisampled=bool(self.msaa))
-        self._readback.changed(union(plan.changed, drawn))
+        self._readback.changed([*plan.changed, *drawn])
         for t, rect in zip(frame.tiles, rects):
             if rect is not None:
                 self._passes.figure(t, rect, self._background.texture)

@@ -33,6 +33,14 @@ def union(a: Rect | None, b: Rect | None) -> Rect | None:
     return (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
 
 
+def union_all(rects) -> Rect | None:
+    """The rectangle around all of ``rects`` (None entries allowed), None for none."""
+    out = None
+    for rect in rects:
+        out = union(out, rect)
+    return out
+
+
 def clip_rect(rect, width: int, height: int) -> Rect | None:
     """``rect`` (floats allowed) cut to the frame, in whole pixels; None when nothing is left."""
     x0, y0, x1, y1 = rect
@@ -99,11 +107,11 @@ class Plan:
     """What a frame does before its figures: ``Background.texture`` back over ``restore`` (the
     footprints), or with ``lines``, a moving grid: the tiles' lines drawn anew over the base
     (``Background.redraw_floor``). ``changed``: where the frame may come to differ from the
-    last one (what the yuv readback must convert again)."""
+    last one besides what it draws (what the yuv readback must convert again)."""
 
     restore: Rect | None
     lines: tuple[Tile, ...] = ()
-    changed: Rect | None = None
+    changed: tuple[Rect, ...] = ()
 
 
 class Background:
@@ -117,17 +125,17 @@ class Background:
         self.texture = ctx.texture((width, height), 4)  # what frames are restored from
         self._fbo = ctx.framebuffer([self.texture])
         self._base_key = self._grid_key = None
-        self._floor_rect: Rect | None = None  # where grid lines may lie: the rows the floor covers
-        self._last: Rect | None = None  # what the last frame drew over the background
+        self._floor_rects: tuple[Rect, ...] = ()  # where grid lines may lie: each tile's floor rows
+        self._last: list[Rect] = []  # what the last frame drew over the background
         self._views: list | None = None  # the last frame's cameras and floors
 
     def release(self) -> None:
         for obj in (self._base_fbo, self._base_tex, self._fbo, self.texture):
             obj.release()
 
-    def update(self, frame: Frame, drawn: Rect | None, direct: bool = False) -> Plan:
-        """Bring the caches up to date for ``frame``, whose figures and labels will cover
-        ``drawn``; what the frame must restore and draw before them. ``direct``: a grid that
+    def update(self, frame: Frame, drawn: list[Rect], direct: bool = False) -> Plan:
+        """Bring the caches up to date for ``frame``, whose figures and labels will cover the
+        rectangles ``drawn``; what the frame must restore and draw before them. ``direct``: a grid that
         only moved (a camera sliding along the floor) is drawn into the frame itself over the
         base (``redraw_floor``; not for multisampled frames, which cannot take a copy of the
         single-sample base)."""
@@ -135,14 +143,15 @@ class Background:
         views = [(t.camera, t.stage, t.viewport, t.fade, t.centre) for t in tiles]
         if self._views is not None and len(views) == len(self._views) and all(
                 a[0] is b[0] and a[1:] == b[1:] for a, b in zip(views, self._views)):
-            restore, self._last = self._last, drawn  # the very cameras of the last frame: caches hold
-            return Plan(restore, (), restore)
+            last, self._last = self._last, drawn  # the very cameras of the last frame: caches hold
+            return Plan(union_all(last), (), tuple(last))
         self._views = views
         base_key = [(t.stage, t.viewport, t.fade, np.concatenate([
             t.camera.view()[:3, :3].ravel(), t.camera.projection().ravel(),
             (t.camera.eye - np.asarray(t.centre)) / t.fade])) for t in tiles]
         grid_key = [tuple(t.centre) for t in tiles]
-        restore = self._last
+        last = tuple(self._last)
+        restore = union_all(last)
         full = (0, 0, self.width, self.height)
         plan = None
         if not _same_base(base_key, self._base_key):
@@ -151,19 +160,18 @@ class Background:
             for t in tiles:
                 self.passes.ground(t)
             self._base_key, self._grid_key = base_key, None
-            self._floor_rect = None
-            for t in tiles:
-                self._floor_rect = union(self._floor_rect, self._floor_rows(t))
-            restore = full
+            self._floor_rects = tuple(r for r in map(self._floor_rows, tiles) if r is not None)
+            restore, last = full, (full,)
         if self._grid_key != grid_key:
             if direct and restore != full:  # only the grid moved: drawn in the frame
-                plan = Plan(None, tiles, union(union(restore, drawn), self._floor_rect))
+                plan = Plan(None, tiles, last + self._floor_rects)
             else:
                 self._refresh(tiles)
-                restore = union(restore, self._floor_rect)
+                restore = union(restore, union_all(self._floor_rects))
+                last += self._floor_rects
             self._grid_key = grid_key
         self._last = drawn
-        return plan or Plan(restore, (), restore)
+        return plan or Plan(restore, (), last)
 
     def _refresh(self, tiles) -> None:
         """``texture`` made anew: the base with the tiles' grid lines (a whole-frame copy: see
