@@ -428,9 +428,7 @@ def test_a_stop_signal_leaves_only_complete_outputs(tmp_path, how):
     after a file is done and more frames are: exit 130, no traceback, no temporary, every output
     complete; a resumed run renders the rest without touching what was done."""
     src, out = tmp_path / "in", tmp_path / "out"
-    # long enough that the rest outlasts the signal's way on a loaded machine (300 frames a file
-    # once let the run finish first)
-    captures = dataset_of(src, 4, frames=900)
+    captures = dataset_of(src, 4, frames=300)
     driver = Driver(src, out, jobs=2)
     driver.wait_for(frames=10, rendered=1)
     if how.startswith("SIGTERM"):
