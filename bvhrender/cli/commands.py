@@ -203,6 +203,15 @@ def check_command(clips: str, golden: str, frames: tuple[int, ...] | None, updat
         sys.exit(1)
 
 
+def _frames_or_every(frames: int | tuple[int, ...], every) -> tuple[int | None, list[int] | None]:
+    """``--frames`` as (a count, None) or (None, the frames listed); a usage error when
+    ``--every`` is given with it."""
+    ctx = click.get_current_context()
+    if every is not None and ctx.get_parameter_source("frames") is not click.core.ParameterSource.DEFAULT:
+        raise click.UsageError("--frames and --every are mutually exclusive: give one or the other", ctx)
+    return (frames, None) if isinstance(frames, int) else (None, list(frames))
+
+
 @cli.command("sheet")
 @click.argument("clip", type=click.Path(dir_okay=False, exists=True))
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="The sheet, a .png file.")
@@ -220,10 +229,7 @@ def sheet_command(clip: str, output: str, frames: int | tuple[int, ...], every, 
     """Put key frames of CLIP side by side (or in a grid) in one labelled PNG."""
     from .. import sheet
 
-    ctx = click.get_current_context()
-    if every is not None and ctx.get_parameter_source("frames") is not click.core.ParameterSource.DEFAULT:
-        raise click.UsageError("--frames and --every are mutually exclusive: give one or the other", ctx)
-    count, picks = (frames, None) if isinstance(frames, int) else (None, list(frames))
+    count, picks = _frames_or_every(frames, every)
     width, height = sheet.write_sheet(clip, output, options, read, count=count, frames=picks,
                                       every=every, columns=columns, styles=list(styles) if styles else None,
                                       device=device)
@@ -247,10 +253,7 @@ def onion_command(clip: str, output: str, frames: int | tuple[int, ...], every, 
     (add --trail root for the path walked)."""
     from ..onionskin import onion
 
-    ctx = click.get_current_context()
-    if every is not None and ctx.get_parameter_source("frames") is not click.core.ParameterSource.DEFAULT:
-        raise click.UsageError("--frames and --every are mutually exclusive: give one or the other", ctx)
-    count, picks = (frames, None) if isinstance(frames, int) else (None, list(frames))
+    count, picks = _frames_or_every(frames, every)
     image = onion(clip, output, options, read=read, count=None if every is not None else count, frames=picks,
                   every=every, fade=fade, device=device)
     if not quiet:
