@@ -295,7 +295,8 @@ class _Header:
             lines.append(self.cursor.line)
             self.cursor.take()
         if len(values) != 3:
-            self._fail(f"expected 3 numbers after OFFSET, got {len(values)}", line)
+            stop = f", then {quote(token)}" if len(values) < 3 and token is not None else ""
+            self._fail(f"expected 3 numbers after OFFSET, got {len(values)}{stop}", line)
         if not np.isfinite(values).all():
             self._fail("OFFSET values must be finite", line)
         for value, at in zip(values, lines):
