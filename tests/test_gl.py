@@ -18,14 +18,15 @@ SMALL = RenderOptions(width=160, height=120)
 SMALL_SIZE = (SMALL.width, SMALL.height)
 
 
-@pytest.mark.parametrize("camera, layout", [("fit", "side"), ("follow", "side"), ("follow", "overlay"),
-                                            ("fit", "overlay")])
-def test_gpu_yuv_matches_the_reference_conversion_frame_after_frame(camera, layout, renderer):
+@pytest.mark.parametrize("camera, layout, count", [("fit", "side", 1), ("follow", "side", 1), ("fit", "side", 2),
+                                                   ("follow", "overlay", 2), ("fit", "overlay", 2)])
+def test_gpu_yuv_matches_the_reference_conversion_frame_after_frame(camera, layout, count, renderer):
     """Every frame of a sequence, converted only where it changed, is the reference conversion
-    of the whole frame: the MP4's pixels, with labels, floors that scroll, several clips, and one
-    renderer going on to the next render (as a batch worker's does)."""
+    of the whole frame: the MP4's pixels, with labels, floors that scroll, several clips (two
+    tiles: rectangles far apart, converted apiece), and one renderer going on to the next render
+    (as a batch worker's does)."""
     for path in (WALK, ZOMBIE):
-        clips = [path] if layout == "side" else [path, path]
+        clips = [path] * count
         scene = bvhrender.prepare(clips, width=96, height=72, label=True, camera=camera, layout=layout, end=30)
         for frame in scene.frames():
             renderer.draw(frame)
