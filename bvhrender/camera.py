@@ -76,8 +76,14 @@ class Camera:
         return p
 
     def shifted(self, delta: np.ndarray) -> Camera:
-        """The same camera moved by ``delta`` (eye and target together)."""
-        return replace(self, eye=self.eye + delta, target=self.target + delta)
+        """The same camera moved by ``delta`` (eye and target together): the same rotation and
+        projection, bit for bit (a follow camera makes one a tile a frame)."""
+        cam = replace(self, eye=self.eye + delta, target=self.target + delta)
+        view = self._view.copy()
+        view[:3, 3] = -view[:3, :3] @ cam.eye
+        view.flags.writeable = False
+        cam.__dict__.update(_view=view, _projection=self._projection)  # the cached properties' slots
+        return cam
 
     def project(self, points: np.ndarray, width: int, height: int) -> np.ndarray:
         """(..., 3) world points to (..., 3): pixel x, pixel y from the top, distance along the view."""

@@ -14,8 +14,12 @@ What a CPU rasteriser (Mesa's llvmpipe) charges, which shaped this package:
   region decides is built twice instead (the yuv planes, the textured body);
 - a whole-frame copy or clear is a memory copy, a scissored one ~10 ns a pixel; a clear of
   depth alone costs half one of colour and depth;
-- per triangle and per 4x4 block touched: long thin or tiny triangles (grid lines, a body's
-  faces, trail links) cost several times the pixels they cover.
+- per triangle and per 4x4 block touched: long thin or tiny triangles (a body's faces, trail
+  links) cost several times the pixels they cover; grid lines drawn as quads cost ~25 times a
+  full-tile pass's per pixel, so the grid is a full pass over the floor's rows instead;
+- every use of a uniform in a fragment shader, for every pixel (~0.2 ms a 640x480 frame):
+  what is linear across the screen comes from the vertex shader instead (the grid's floor
+  coordinates), and constants are compiled in (the yuv matrix).
 """
 
 from __future__ import annotations

@@ -17,12 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..frame import Frame, Tile
-from .passes import SHADOW_BASE, SHADOW_HEIGHT, SHADOW_SPREAD, Passes, box, floor_axes, grid_reach
+from .passes import SHADOW_BASE, SHADOW_HEIGHT, SHADOW_SPREAD, Passes, box, floor_axes
 
 Rect = tuple[int, int, int, int]  # x0, y0, x1, y1 in frame pixels, top-left origin
 # A restore larger than this share of the frame copies the whole frame: on llvmpipe a scissored
 # copy or clear costs ~10 ns a pixel, an unscissored one about what 4% of the frame scissored does.
 _WHOLE = 0.04
+FLOOR_REACH = 2.5  # fog radii from the centre to where the floor has faded into the sky (exp(-6.25))
 
 
 def union(a: Rect | None, b: Rect | None) -> Rect | None:
@@ -125,7 +126,7 @@ class Background:
         self.texture = ctx.texture((width, height), 4)  # what frames are restored from
         self._fbo = ctx.framebuffer([self.texture])
         self._base_key = self._grid_key = None
-        self._floor_rects: tuple[Rect, ...] = ()  # where grid lines may lie: each tile's floor rows
+        self._floor_rects: list[Rect | None] = []  # each tile's floor rows, where grid lines may lie
         self._last: list[Rect] = []  # what the last frame drew over the background
         self._views: list | None = None  # the last frame's cameras and floors
 
@@ -160,28 +161,37 @@ class Background:
             for t in tiles:
                 self.passes.ground(t)
             self._base_key, self._grid_key = base_key, None
-            self._floor_rects = tuple(r for r in map(self._floor_rows, tiles) if r is not None)
+            self._floor_rects = [self._floor_rows(t) for t in tiles]
             restore, last = full, (full,)
         if self._grid_key != grid_key:
             if direct and restore != full:  # only the grid moved: drawn in the frame
-                plan = Plan(None, tiles, last + self._floor_rects)
+                plan = Plan(None, tiles, last + self._floors())
             else:
                 self._refresh(tiles)
                 restore = union(restore, union_all(self._floor_rects))
-                last += self._floor_rects
+                last += self._floors()
             self._grid_key = grid_key
         self._last = drawn
         return plan or Plan(restore, (), last)
 
+    def _floors(self) -> tuple[Rect, ...]:
+        return tuple(r for r in self._floor_rects if r is not None)
+
+    def _grid(self, tiles) -> None:
+        """The tiles' floor rows with their grid lines, drawn from the base into the bound
+        framebuffer, which holds the base elsewhere."""
+        self.ctx.enable_only(0)
+        for t, rows in zip(tiles, self._floor_rects):
+            if rows is not None:
+                self.passes.grid(t, rows, self._base_tex)
+
     def _refresh(self, tiles) -> None:
         """``texture`` made anew: the base with the tiles' grid lines (a whole-frame copy: see
         ``_WHOLE``; outside the floor's rows the two are the same anyway)."""
-        self.ctx.enable_only(0)
         self._fbo.use()
         self.ctx.scissor = None
         self.ctx.copy_framebuffer(self._fbo, self._base_fbo)
-        for t in tiles:
-            self.passes.grid(t)
+        self._grid(tiles)
 
     def redraw_floor(self, target, plan: Plan) -> None:
         """A moving grid (``plan.lines``) drawn into ``target`` over the whole base, then
@@ -190,8 +200,7 @@ class Background:
         self.ctx.scissor = None
         clear_depth(target)
         self.ctx.copy_framebuffer(target, self._base_fbo)
-        for t in plan.lines:
-            self.passes.grid(t)
+        self._grid(plan.lines)
         self.ctx.copy_framebuffer(self._fbo, target)
         target.use()
 
@@ -223,7 +232,7 @@ class Background:
         axis_u, axis_v = floor_axes(stage.up)
         angle = np.linspace(0, 2 * np.pi, 64, endpoint=False)
         circle = np.outer(np.cos(angle), axis_u) + np.outer(np.sin(angle), axis_v)
-        ring = np.asarray(t.centre) + grid_reach(t) * circle
+        ring = np.asarray(t.centre) + FLOOR_REACH * t.fade * circle
         px = cam.project(ring, tw, th)
         ahead = px[:, 2] > 0
         top = float(px[ahead, 1].min()) - 3 if ahead.any() else 0.0  # the far edge is ahead

@@ -3,7 +3,8 @@ grid, the shadows and figure of a tile, a label), each drawing into whatever fra
 bound, inside the scissor box it is given.
 
 - floor: a full-screen triangle ray-casting the floor plane, fogged around the tile's centre;
-- grid: thin instanced quads, one per grid line, filtered by their pixel width (grid.vert.glsl);
+- grid: the floor rows drawn again from the floor's image with the grid lines over it, each
+  filtered by its pixel width (grid.*.glsl);
 - shadows: one instanced draw of soft quads on the floor, each writing the cached floor darkened,
   MIN-blended so the darkest wins and overlaps never darken twice;
 - figure: one instanced draw of ray-cast capsule impostors sorted back to front, exact depth,
@@ -80,11 +81,6 @@ def _floor_axes(up: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]
     for axis in axes:
         axis.flags.writeable = False
     return axes
-
-
-def grid_reach(t: Tile) -> float:
-    """How far from the fog centre grid lines are drawn: beyond it the fog (exp(-6.25)) hides them."""
-    return 2.5 * t.fade
 
 
 def floor_colours(bg: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
@@ -166,38 +162,24 @@ class Passes:
         self.full["ground"].render(vertices=3)
         self.ctx.scissor = None
 
-    def grid(self, t: Tile) -> None:
-        """The grid lines over the floor, one instanced draw of quads (see grid.vert.glsl)."""
-        gl, ctx = self.gl, self.ctx
+    def grid(self, t: Tile, rows: tuple[int, int, int, int], base) -> None:
+        """The floor inside ``rows`` (the tile's floor rows) drawn anew from the texture ``base``
+        (``ground``'s image), with the grid lines: one full-tile triangle, not a quad per
+        line (on a CPU rasteriser thin primitives cost ~25 times a full pass's per pixel)."""
         cam, stage = t.camera, t.stage
         if float(np.dot(cam.eye, stage.up)) <= stage.ground:
             return
-        view, proj = cam.view(), cam.projection()
         p = self.programs["grid"]
         self._floor_uniforms(p, t)
         axis_u, axis_v = floor_axes(stage.up)
-        centre = np.asarray(t.centre, float)
-        forward = -view[2, :3]  # depth of a point: forward . (p - eye)
-        reach = grid_reach(t)
-        focal = abs(proj[1, 1]) * t.viewport[3] / 2
-        p["u_view_proj"].write(matrix_bytes(proj @ view))
-        p["u_phase"] = tuple(np.mod([centre @ axis_u, centre @ axis_v], stage.spacing))
-        count = 2 * int(np.ceil(reach / stage.spacing)) + 2
-        p["u_count"] = count
-        p["u_reach"] = reach
-        p["u_depth"] = (float(forward @ (centre - cam.eye)), float(forward @ axis_u), float(forward @ axis_v))
-        # Nearer than a hair the floor is far off screen; farther than 0.45 grid cells a pixel
-        # (at best) grid.frag.glsl has faded the lines out.
-        p["u_depth_range"] = (1e-3 * cam.near, 0.47 * stage.spacing * focal)
+        p["u_phase"] = tuple(np.mod([np.dot(t.centre, axis_u), np.dot(t.centre, axis_v)], stage.spacing))
         floor, line = floor_colours(stage.background)
-        ctx.enable_only(gl.BLEND)
-        ctx.blend_equation = gl.MAX if line.sum() >= floor.sum() else gl.MIN
-        ctx.viewport = t.viewport
-        ctx.scissor = t.viewport
-        self.full["grid"].render(gl.TRIANGLE_STRIP, vertices=4, instances=2 * count)
-        ctx.blend_equation = gl.FUNC_ADD
-        ctx.enable_only(0)
-        ctx.scissor = None
+        p["u_delta"] = tuple(line - floor)
+        base.use(0)
+        self.ctx.viewport = t.viewport
+        self.ctx.scissor = box(rows)
+        self.full["grid"].render(vertices=3)
+        self.ctx.scissor = None
 
     def restore(self, background) -> None:
         """The texture ``background`` over the scissor box, at the far plane (the restore for

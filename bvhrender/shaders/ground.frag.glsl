@@ -1,8 +1,9 @@
 #version 330
 // The background without its grid: a gentle gradient, and a floor plane that fades into it
 // with distance from the figure. The ray through each pixel meets the floor analytically. The
-// grid lines are drawn over it by grid.*.glsl; a camera that only slides along the floor
-// (follow) sees this same image every frame, so it is drawn once.
+// grid lines are drawn over it by grid.*.glsl, which read the floor's fog from the alpha; a
+// camera that only slides along the floor (follow) sees this same image every frame, so it is
+// drawn once.
 uniform vec4 u_viewport;     // x, y, w, h of this tile in pixels
 uniform vec2 u_proj;         // P[0][0], P[1][1] of the projection (P[1][1] < 0: Y flipped)
 uniform mat3 u_cam_rot;      // camera-to-world rotation
@@ -27,5 +28,6 @@ void main() {
         return;
     }
     float r = length(u_eye + rd * (height / down) - u_centre) / u_fade;  // both on the floor
-    f_color = vec4(mix(sky, u_floor, exp(-r * r)), 0.0);
+    float fog = exp(-r * r);
+    f_color = vec4(mix(sky, u_floor, fog), fog);
 }
