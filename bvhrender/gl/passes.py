@@ -56,6 +56,11 @@ def _vec3(values) -> str:
     return "vec3({})".format(", ".join(repr(float(v)) for v in values))
 
 
+# The constants every shader is built with: the key light (shading.glsl) and the shadows'
+# numbers (shadow_reach.glsl). Compiled in, not uniforms, which a CPU rasteriser reads every pixel.
+_CONSTANTS = {"LIGHT": _vec3(LIGHT), "SHADOW_HEIGHT": repr(SHADOW_HEIGHT), "SHADOW_SPREAD": repr(SHADOW_SPREAD),
+              "SHADOW_BASE": repr(SHADOW_BASE), "SHADOW_STRENGTH": repr(SHADOW_STRENGTH)}
+
 # yuv.py's conversion for the yuv shader, as constants the compiler folds (rgb and bytes in 0..1)
 _YUV = {"YUV_Y": _vec3(yuv.MATRIX[0]), "YUV_U": _vec3(yuv.MATRIX[1]), "YUV_V": _vec3(yuv.MATRIX[2]),
         "YUV_OFFSET": _vec3(yuv.OFFSET / 255.0)}
@@ -106,20 +111,16 @@ class Passes:
             "ground": self._program("fullscreen.vert.glsl", "ground.frag.glsl"),
             "grid": self._program("grid.vert.glsl", "grid.frag.glsl"),
             "restore": self._program("fullscreen.vert.glsl", "restore.frag.glsl"),
-            "label": self._program("fullscreen.vert.glsl", "label.frag.glsl"),
+            "label": self._program("label.vert.glsl", "label.frag.glsl"),
             "shadow": self._program("shadow.vert.glsl", "shadow.frag.glsl"),
             "impostor": self._program("impostor.vert.glsl", "impostor.frag.glsl"),
             "yuv_luma": self._program("yuv.vert.glsl", "yuv_luma.frag.glsl", _YUV),
             "yuv_chroma": self._program("yuv.vert.glsl", "yuv_chroma.frag.glsl", _YUV),
         }
         self.full = {k: ctx.vertex_array(self.programs[k], []) for k in ("ground", "grid", "restore", "label")}
-        shadow = self.programs["shadow"]
-        shadow["u_shadow"] = (SHADOW_HEIGHT, SHADOW_SPREAD, SHADOW_BASE)
-        shadow["u_strength"] = SHADOW_STRENGTH
         self.bodies: BodyPass | None = None  # compiled on the first body drawn
         self._lit = [self.programs["impostor"]]  # the programs using shading.glsl
         self._names: dict[int, set[str]] = {}  # each program's member names, by GL name
-        self._shading({"u_light": tuple(LIGHT)})
         self._capacity = 0
         self._instances = None
         self._instance_vaos: dict = {}
@@ -130,9 +131,10 @@ class Passes:
                  geometry: str | None = None, varyings: tuple[str, ...] = ()):
         """A program from shader files; ``frag`` None with ``varyings``: transform feedback."""
         try:
-            return self.ctx.program(vertex_shader=shader_source(vert),
+            defines = {**_CONSTANTS, **(defines or {})}
+            return self.ctx.program(vertex_shader=shader_source(vert, defines),
                                     fragment_shader=shader_source(frag, defines) if frag else None,
-                                    geometry_shader=shader_source(geometry) if geometry else None,
+                                    geometry_shader=shader_source(geometry, defines) if geometry else None,
                                     varyings=varyings)
         except Exception as e:
             raise RenderError(f"shader {vert}/{frag} does not compile: {' '.join(str(e).split())}") from None
@@ -212,7 +214,6 @@ class Passes:
         if t.bodies and self.bodies is None:
             self.bodies = BodyPass(ctx, self._program)
             self._lit += [self.bodies.skin, *self.bodies.mesh.values(), *self.bodies.fins.values()]
-            self._shading({"u_light": tuple(LIGHT)})
             self._figure_key = None  # their camera uniforms too
         self._upload(t.rows)
         self._figure_uniforms(t)

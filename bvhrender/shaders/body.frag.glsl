@@ -3,6 +3,7 @@
 // from the vertices (the side tints) or from an image wrapped around each limb (u: the angle
 // about the limb, v: along it), in the build with TEXTURED defined.
 // Fragments of the edge pass's fins carry their coverage as alpha.
+uniform vec3 u_bg;
 #ifdef TEXTURED
 uniform sampler2D u_texture;
 #endif
@@ -23,5 +24,5 @@ void main() {
     float u = atan(fs.uv.y, fs.uv.x) * 0.15915494 + 0.5;   // the angle's seam costs nothing
     base = textureLod(u_texture, vec2(u, fs.uv.z), 0.0).rgb;
 #endif
-    f_color = vec4(lit(base, fs.light), clamp(0.5 - fs.edge, 0.0, 1.0));
+    f_color = vec4(lit(base, fs.light, u_bg), clamp(0.5 - fs.edge, 0.0, 1.0));
 }

@@ -9,6 +9,8 @@
 uniform sampler2D u_bones;
 uniform int u_row;
 uniform mat4 u_view;
+uniform vec3 u_up_cam;       // shading.glsl's: world up in camera space,
+uniform vec2 u_fog;          // and the haze distances
 in vec3 in_position;
 in vec3 in_normal;
 in vec4 in_joints;
@@ -40,5 +42,5 @@ void main() {
     vec3 n = in_normal + 2.0 * cross(real.xyz, cross(real.xyz, in_normal) + real.w * in_normal);
     out_position = (u_view * vec4(p, 1.0)).xyz;
     out_normal = normalize(mat3(u_view) * n);
-    out_light = lighting(out_normal, normalize(out_position), out_position);
+    out_light = lighting(out_normal, normalize(out_position), out_position, u_up_cam, u_fog);
 }

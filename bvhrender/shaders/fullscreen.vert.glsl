@@ -1,6 +1,7 @@
 #version 330
 // One triangle covering the viewport; scissor limits it to a rectangle. Depth 1: the far plane.
+#include "fullscreen.glsl"
+
 void main() {
-    vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-    gl_Position = vec4(p, 1.0, 1.0);
+    gl_Position = vec4(fullscreen_corner(), 1.0, 1.0);
 }

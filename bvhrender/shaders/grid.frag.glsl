@@ -5,8 +5,8 @@
 // whose alpha is how much of the floor shows through the fog: the lines fade with it, and
 // above the horizon (alpha 0) vanish.
 uniform sampler2D u_base;
-uniform vec3 u_delta;        // line colour minus floor colour
 noperspective in vec3 v_grid;
+flat in vec3 v_delta;        // line colour minus floor colour
 out vec4 f_color;
 
 const float STRENGTH = 0.85;  // a line's share of the line colour at full coverage
@@ -17,5 +17,5 @@ void main() {
     vec2 cover = 1.0 - clamp(abs(fract(g - 0.5) - 0.5) / w - 0.25, 0.0, 1.0);
     float line = max(cover.x, cover.y) * (1.0 - smoothstep(0.12, 0.45, max(w.x, w.y)));
     vec4 base = texelFetch(u_base, ivec2(gl_FragCoord.xy), 0);
-    f_color = vec4(base.rgb + (STRENGTH * line * base.a) * u_delta, base.a);
+    f_color = vec4(base.rgb + (STRENGTH * line * base.a) * v_delta, base.a);
 }

@@ -1,15 +1,18 @@
 #version 330
 // Ray-cast capsule: exact surface and depth; the soft edge is the coverage of a one-pixel
 // footprint, from the ray's closest approach to the axis (distance to the silhouette).
-uniform vec2 u_proj;
-uniform vec4 u_viewport;
-uniform vec2 u_depth;        // P[2][2], P[2][3]: camera z to clip z
 flat in vec3 v_a;
 flat in vec3 v_b;
 flat in float v_r;
 flat in float v_bias;
 flat in vec3 v_color;
 flat in float v_alpha;         // under 1: a translucent link of a chain (a trail); the figure is 1
+noperspective in vec3 v_ray;
+flat in float v_pixel;
+flat in vec2 v_depth;
+flat in vec3 v_up_cam;
+flat in vec2 v_fog;
+flat in vec3 v_bg;
 out vec4 f_color;
 
 #include "shading.glsl"
@@ -42,8 +45,7 @@ float hit_capsule(vec3 rd, vec3 a, vec3 b, float r) {
 }
 
 void main() {
-    vec2 ndc = (gl_FragCoord.xy - u_viewport.xy) / u_viewport.zw * 2.0 - 1.0;
-    vec3 rd = normalize(vec3(ndc.x / u_proj.x, ndc.y / u_proj.y, -1.0));
+    vec3 rd = normalize(v_ray);
 
     // closest approach of the ray to the segment a + s (b - a), s in [0, 1]
     vec3 ba = v_b - v_a;
@@ -57,7 +59,7 @@ void main() {
     vec3 c = v_a + s * ba;
     float tc = dot(c, rd);
     float miss = length(tc * rd - c) - v_r;                  // < 0 inside the silhouette
-    float pixel = tc * 2.0 / (abs(u_proj.y) * u_viewport.w);  // world size of a pixel there
+    float pixel = tc * v_pixel;                              // world size of a pixel there
     float coverage = clamp(0.5 - miss / pixel, 0.0, 1.0);
     if (coverage <= 0.0) discard;
 
@@ -72,9 +74,9 @@ void main() {
         n = normalize(p - c);
     }
 
-    f_color = vec4(shade(v_color, n, rd, p), coverage * v_alpha);
+    f_color = vec4(lit(v_color, lighting(n, rd, p, v_up_cam, v_fog), v_bg), coverage * v_alpha);
 
     float z = p.z + v_bias;
-    float ndc_z = (u_depth.x * z + u_depth.y) / -z;
+    float ndc_z = (v_depth.x * z + v_depth.y) / -z;
     gl_FragDepth = ndc_z * 0.5 + 0.5;
 }

@@ -1,24 +1,21 @@
-// The light every style shares, in camera space: a key light, a hemisphere fill (sky above,
-// floor bounce below), a small highlight, and haze that makes far parts recede. ``lighting``
-// is the part that needs no colour (the body works it out per vertex), ``lit`` puts it on one.
-uniform vec3 u_light;        // towards the key light
-uniform vec3 u_up_cam;       // world up
-uniform vec3 u_bg;
-uniform vec2 u_fog;          // distance where depth haze starts, and where it is full
+// The light every style shares, in camera space: a key light (LIGHT, compiled in), a
+// hemisphere fill (sky above, floor bounce below), a small highlight, and haze that makes far
+// parts recede. ``lighting`` is the part that needs no colour (the body works it out per
+// vertex), ``lit`` puts it on one. What changes with the camera comes as arguments: a
+// fragment shader has it as flat inputs from its vertex shader (on a CPU rasteriser every use
+// of a uniform costs every pixel, a flat input next to nothing).
 
-// (how much light, highlight, haze) at point p with unit normal n, seen along unit ray rd
-vec3 lighting(vec3 n, vec3 rd, vec3 p) {
-    float diffuse = max(dot(n, u_light), 0.0);
-    float hemi = 0.5 + 0.5 * dot(n, u_up_cam);
-    vec3 h = normalize(u_light - rd);
+// (how much light, highlight, haze) at point p with unit normal n, seen along unit ray rd;
+// up: world up in camera space; fog: the distances where depth haze starts and is full
+vec3 lighting(vec3 n, vec3 rd, vec3 p, vec3 up, vec2 fog) {
+    float diffuse = max(dot(n, LIGHT), 0.0);
+    float hemi = 0.5 + 0.5 * dot(n, up);
+    vec3 h = normalize(LIGHT - rd);
     float spec = pow(max(dot(n, h), 0.0), 40.0);
-    return vec3(0.22 + 0.18 * hemi + 0.68 * diffuse, 0.12 * spec, smoothstep(u_fog.x, u_fog.y, -p.z) * 0.35);
+    return vec3(0.22 + 0.18 * hemi + 0.68 * diffuse, 0.12 * spec, smoothstep(fog.x, fog.y, -p.z) * 0.35);
 }
 
-vec3 lit(vec3 base, vec3 light) {
-    return mix(base * light.x + light.y, u_bg, light.z);
-}
-
-vec3 shade(vec3 base, vec3 n, vec3 rd, vec3 p) {
-    return lit(base, lighting(n, rd, p));
+// ``light`` (from lighting) on the colour ``base``, hazed towards the background ``bg``
+vec3 lit(vec3 base, vec3 light, vec3 bg) {
+    return mix(base * light.x + light.y, bg, light.z);
 }

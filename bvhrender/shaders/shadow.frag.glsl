@@ -3,12 +3,12 @@
 // shadow wins, so overlapping shapes never darken twice (the floor comes from the cached
 // background, which the frame held before any shadow).
 uniform sampler2D u_background;
-uniform float u_strength;
 in vec3 v_p;
 flat in vec3 v_a;
 flat in vec3 v_b;
 flat in vec2 v_h;
 flat in float v_r;
+flat in float v_size;
 out vec4 f_color;
 
 #include "shadow_reach.glsl"
@@ -18,9 +18,9 @@ void main() {
     float s = clamp(dot(v_p - v_a, ab) / max(dot(ab, ab), 1e-12), 0.0, 1.0);
     float d = length(v_p - (v_a + s * ab));
     float h = mix(v_h.x, v_h.y, s);
-    float x = clamp(1.0 - d / reach(v_r, h), 0.0, 1.0);
-    float fall = clamp(1.0 - h / (u_shadow.x * u_size), 0.0, 1.0);
-    float shade = u_strength * fall * fall * x * x * (3.0 - 2.0 * x);
+    float x = clamp(1.0 - d / reach(v_r, h, v_size), 0.0, 1.0);
+    float fall = clamp(1.0 - h / (SHADOW_HEIGHT * v_size), 0.0, 1.0);
+    float shade = SHADOW_STRENGTH * fall * fall * x * x * (3.0 - 2.0 * x);
     vec3 floor_color = texelFetch(u_background, ivec2(gl_FragCoord.xy), 0).rgb;
     f_color = vec4(floor_color * (1.0 - shade), 1.0);
 }

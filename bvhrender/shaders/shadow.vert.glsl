@@ -5,6 +5,7 @@ uniform mat4 u_view_proj;
 uniform vec3 u_up;
 uniform float u_ground;
 uniform int u_balls;         // 0: balls (a == b) cast none, the bones' shadows cover them
+uniform float u_size;        // the figure's size
 in vec4 in_a;                // a.xyz, radius
 in vec4 in_b;                // b.xyz, depth bias (unused here)
 in float in_alpha;           // under 1: a translucent overlay, which casts none; below 0: a body's
@@ -14,6 +15,7 @@ flat out vec3 v_a;
 flat out vec3 v_b;
 flat out vec2 v_h;
 flat out float v_r;
+flat out float v_size;
 
 #include "shadow_reach.glsl"
 
@@ -24,11 +26,11 @@ void main() {
     vec3 b = in_b.xyz - (dot(in_b.xyz, u_up) - u_ground) * u_up;
     float r = in_a.w;
     bool ball = in_a.xyz == in_b.xyz;
-    if (min(ha, hb) >= u_shadow.x * u_size || (ball && u_balls == 0) || (in_alpha < 1.0 && in_alpha >= 0.0)) {  // casts none worth drawing
+    if (min(ha, hb) >= SHADOW_HEIGHT * u_size || (ball && u_balls == 0) || (in_alpha < 1.0 && in_alpha >= 0.0)) {  // casts none worth drawing
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }
-    float w = reach(r, max(ha, hb));
+    float w = reach(r, max(ha, hb), u_size);
     vec3 axis = b - a;
     float len = length(axis);
     vec3 any_dir = abs(u_up.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
@@ -41,5 +43,6 @@ void main() {
     v_b = b;
     v_h = vec2(ha, hb);
     v_r = r;
+    v_size = u_size;
     gl_Position = u_view_proj * vec4(p, 1.0);
 }

@@ -1,8 +1,7 @@
-// How far from its axis a capsule's shadow reaches on the floor at height h above it, for both
-// shadow shaders (gl/background.py bounds the drawing with the same formula and numbers).
-uniform float u_size;        // the figure size: how soft and how far shadows reach
-uniform vec3 u_shadow;       // height limit, spread with height, base reach (x size)
-
-float reach(float r, float h) {
-    return r + u_shadow.y * min(h, u_shadow.x * u_size) + u_shadow.z * u_size;
+// How far from its axis a capsule's shadow reaches on the floor at height h above it, for a
+// figure of the given size (how soft and how far shadows reach), for both shadow shaders
+// (gl/background.py bounds the drawing with the same formula; the SHADOW_ numbers are its,
+// compiled in).
+float reach(float r, float h, float size) {
+    return r + SHADOW_SPREAD * min(h, SHADOW_HEIGHT * size) + SHADOW_BASE * size;
 }
