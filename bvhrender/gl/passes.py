@@ -95,6 +95,17 @@ def floor_colours(bg: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarra
     return np.clip(bg + step * 0.045, 0, 1), np.clip(bg + step * 0.17, 0, 1)
 
 
+def label_image(mask: np.ndarray, shadow: int) -> np.ndarray:
+    """(h + shadow, w + shadow, 2) float32: a text mask over its drop shadow (80% black, moved
+    ``shadow`` pixels down and right) as the opacity and the share of it that is text."""
+    h, w = mask.shape
+    text, shade = np.zeros((2, h + shadow, w + shadow), np.float32)
+    text[:h, :w] = mask
+    shade[shadow:, shadow:] = 0.8 * mask
+    alpha = text + shade * (1 - text)
+    return np.stack([alpha, np.divide(text, alpha, out=np.zeros_like(text), where=alpha > 0)], axis=-1)
+
+
 def box(rect: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
     """(x0, y0, x1, y1) as the (x, y, width, height) box GL's scissor and viewport take."""
     return rect[0], rect[1], rect[2] - rect[0], rect[3] - rect[1]
@@ -124,7 +135,7 @@ class Passes:
         self._capacity = 0
         self._instances = None
         self._instance_vaos: dict = {}
-        self._label_textures: dict[tuple, object] = {}  # by the mask's shape and bytes
+        self._label_textures: dict[tuple, object] = {}  # by the mask (shape and bytes) and shadow
         self._figure_key: tuple | None = None  # the camera and stage the figure uniforms hold
 
     def _program(self, vert: str, frag: str | None, defines: dict[str, str] | None = None, *,
@@ -281,13 +292,14 @@ class Passes:
             names = self._names[p.glo] = set(p)
         return names
 
-    def _label_texture(self, mask: np.ndarray):
-        """The texture of a label's mask, made the first time that text is drawn: a caption or
-        a tile's name is the same every frame (a grid of samples draws twenty a frame)."""
-        key = (mask.shape, np.ascontiguousarray(mask).tobytes())
+    def _label_texture(self, lab: Label):
+        """The texture of a label (``label_image``), made the first time that text is drawn: a
+        caption or a tile's name is the same every frame (a grid of samples draws twenty a frame)."""
+        key = (lab.mask.shape, lab.shadow, np.ascontiguousarray(lab.mask).tobytes())
         tex = self._label_textures.pop(key, None)
         if tex is None:
-            tex = self.ctx.texture(mask.shape[::-1], 1, np.clip(mask * 255 + 0.5, 0, 255).astype(np.uint8).tobytes())
+            image = np.clip(label_image(lab.mask, lab.shadow) * 255 + 0.5, 0, 255).astype(np.uint8)
+            tex = self.ctx.texture(image.shape[1::-1], 2, image.tobytes())
             tex.filter = (self.gl.NEAREST, self.gl.NEAREST)
         self._label_textures[key] = tex  # the most recent last
         while len(self._label_textures) > _LABELS_KEPT:
@@ -302,11 +314,10 @@ class Passes:
         ctx.blend_func = gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA
         ctx.scissor = box(rect)
         p = self.programs["label"]
-        self._label_texture(lab.mask).use(0)
-        p["u_mask"] = 0
+        self._label_texture(lab).use(0)
+        p["u_label"] = 0
         p["u_origin"] = (lab.x, lab.y)
         p["u_color"] = tuple(lab.color)
-        p["u_shadow"] = lab.shadow
         self.full["label"].render(vertices=3)
         ctx.disable(gl.BLEND)
         ctx.scissor = None
