@@ -183,7 +183,7 @@ class Background:
         self.ctx.enable_only(0)
         for t, rows in zip(tiles, self._floor_rects):
             if rows is not None:
-                self.passes.grid(t, rows, self._base_tex)
+                self.passes.grid(t, rows)
 
     def _refresh(self, tiles) -> None:
         """``texture`` made anew: the base with the tiles' grid lines (a whole-frame copy: see

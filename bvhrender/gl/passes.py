@@ -175,10 +175,13 @@ class Passes:
         self.full["ground"].render(vertices=3)
         self.ctx.scissor = None
 
-    def grid(self, t: Tile, rows: tuple[int, int, int, int], base) -> None:
-        """The floor inside ``rows`` (the tile's floor rows) drawn anew from the texture ``base``
-        (``ground``'s image), with the grid lines: one full-tile triangle, not a quad per
-        line (on a CPU rasteriser thin primitives cost ~25 times a full pass's per pixel)."""
+    def grid(self, t: Tile, rows: tuple[int, int, int, int]) -> None:
+        """The grid lines over the floor inside ``rows`` (the tile's floor rows) of a target that
+        holds ``ground``'s image: one full-tile triangle, not a quad per line (on a CPU
+        rasteriser thin primitives cost ~25 times a full pass's per pixel). Each line adds its
+        colour step scaled by how much floor shows there, the target's alpha, by blending (which
+        reads the target far cheaper than a texture fetch would)."""
+        gl, ctx = self.gl, self.ctx
         cam, stage = t.camera, t.stage
         if float(np.dot(cam.eye, stage.up)) <= stage.ground:
             return
@@ -187,12 +190,17 @@ class Passes:
         axis_u, axis_v = floor_axes(stage.up)
         p["u_phase"] = tuple(np.mod([np.dot(t.centre, axis_u), np.dot(t.centre, axis_v)], stage.spacing))
         floor, line = floor_colours(stage.background)
-        p["u_delta"] = tuple(line - floor)
-        base.use(0)
-        self.ctx.viewport = t.viewport
-        self.ctx.scissor = box(rows)
+        p["u_delta"] = tuple(abs(line - floor))
+        ctx.enable_only(gl.BLEND)
+        # lines lighter than the floor add, darker ones take away; the alpha stays the floor's
+        ctx.blend_equation = gl.FUNC_ADD if line.sum() >= floor.sum() else gl.FUNC_REVERSE_SUBTRACT
+        ctx.blend_func = gl.DST_ALPHA, gl.ONE, gl.ZERO, gl.ONE
+        ctx.viewport = t.viewport
+        ctx.scissor = box(rows)
         self.full["grid"].render(vertices=3)
-        self.ctx.scissor = None
+        ctx.scissor = None
+        ctx.blend_equation = gl.FUNC_ADD
+        ctx.enable_only(0)
 
     def restore(self, background) -> None:
         """The texture ``background`` over the scissor box, at the far plane (the restore for

@@ -15,7 +15,7 @@ uniform vec3 u_axis_u;
 uniform vec3 u_axis_v;
 uniform float u_spacing;
 uniform vec2 u_phase;        // the centre's floor coordinates modulo the spacing
-uniform vec3 u_delta;        // line colour minus floor colour
+uniform vec3 u_delta;        // between the line and floor colours
 noperspective out vec3 v_grid;  // (floor coordinates in cells, relative to a line) * w, and w
 flat out vec3 v_delta;
 
