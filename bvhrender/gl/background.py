@@ -50,9 +50,9 @@ def clip_rect(rect, width: int, height: int) -> Rect | None:
     return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
 
 
-def clear_depth(target, viewport: tuple[int, int, int, int] | None = None) -> None:
-    """Depth reset (inside ``viewport``) and colour left alone: the copy that follows writes
-    it, and a CPU rasteriser's clear of both costs about twice one of depth alone."""
+def clear_depth(target, viewport: tuple[int, int, int, int]) -> None:
+    """Depth reset inside ``viewport`` and colour left alone: the copy that follows writes it,
+    and a CPU rasteriser's clear of both costs about twice one of depth alone."""
     target.color_mask = (False,) * 4
     target.clear(depth=1.0, viewport=viewport)
     target.color_mask = (True,) * 4
@@ -121,17 +121,25 @@ class Background:
     def __init__(self, ctx, passes: Passes, width: int, height: int):
         self.ctx, self.passes = ctx, passes
         self.width, self.height = width, height
+        # Each image comes with a depth buffer at the far plane, never drawn into: a frame's
+        # whole-frame copy from it resets the frame's depth too, for less than a clear costs.
         self._base_tex = ctx.texture((width, height), 4)
-        self._base_fbo = ctx.framebuffer([self._base_tex])
+        self._base_depth = ctx.depth_renderbuffer((width, height))
+        self._base_fbo = ctx.framebuffer([self._base_tex], self._base_depth)
         self.texture = ctx.texture((width, height), 4)  # what frames are restored from
-        self._fbo = ctx.framebuffer([self.texture])
+        self._depth = ctx.depth_renderbuffer((width, height))
+        self._fbo = ctx.framebuffer([self.texture], self._depth)
+        self._colour_fbo = ctx.framebuffer([self.texture])  # for scissored copies: colour alone
+        for fbo in (self._base_fbo, self._fbo):
+            fbo.clear(depth=1.0)
         self._base_key = self._grid_key = None
         self._floor_rects: list[Rect | None] = []  # each tile's floor rows, where grid lines may lie
         self._last: list[Rect] = []  # what the last frame drew over the background
         self._views: list | None = None  # the last frame's cameras and floors
 
     def release(self) -> None:
-        for obj in (self._base_fbo, self._base_tex, self._fbo, self.texture):
+        for obj in (self._base_fbo, self._fbo, self._colour_fbo, self._base_tex, self._base_depth, self.texture,
+                    self._depth):
             obj.release()
 
     def update(self, frame: Frame, drawn: list[Rect], direct: bool = False) -> Plan:
@@ -196,18 +204,19 @@ class Background:
     def redraw_floor(self, target, plan: Plan) -> None:
         """A moving grid (``plan.lines``) drawn into ``target`` over the whole base, then
         ``texture`` made the same (the shadows read it); depth reset. Whole-frame copies: on a
-        CPU rasteriser a scissored one costs ~10 ns a pixel, an unscissored one a memory copy."""
+        CPU rasteriser a scissored one costs ~10 ns a pixel, an unscissored one a memory copy.
+        (Nothing here tests or writes depth, so the far plane copied in stays in both.)"""
         self.ctx.scissor = None
-        clear_depth(target)
         self.ctx.copy_framebuffer(target, self._base_fbo)
         self._grid(plan.lines)
         self.ctx.copy_framebuffer(self._fbo, target)
         target.use()
 
     def restore(self, target, rect: Rect | None, multisampled: bool) -> None:
-        """The background back over ``rect`` of ``target``, depth reset: a scissored clear and
-        blit (a memory copy, ~8x cheaper than a shader), or with multisampling, which cannot
-        take a blit from a single-sample image, a far-plane triangle reading the cache."""
+        """The background back over ``rect`` of ``target``, depth reset: a blit (a memory copy,
+        ~8x cheaper than a shader) of the whole frame with its far-plane depth, or a scissored
+        clear and blit, or with multisampling, which cannot take a blit from a single-sample
+        image, a far-plane triangle reading the cache."""
         if rect is None:
             return
         self.ctx.viewport = (0, 0, self.width, self.height)
@@ -215,12 +224,11 @@ class Background:
             self.ctx.scissor = box(rect)
             self.passes.restore(self.texture)
         elif (rect[2] - rect[0]) * (rect[3] - rect[1]) > _WHOLE * self.width * self.height:
-            clear_depth(target)  # the frame is the background outside rect: copy it all
-            self.ctx.copy_framebuffer(target, self._fbo)
+            self.ctx.copy_framebuffer(target, self._fbo)  # it is the background outside rect: all of it, depth too
         else:
             self.ctx.scissor = box(rect)
-            clear_depth(target, box(rect))
-            self.ctx.copy_framebuffer(target, self._fbo)
+            clear_depth(target, box(rect))  # (a scissored clear costs less than a scissored depth copy)
+            self.ctx.copy_framebuffer(target, self._colour_fbo)
         self.ctx.scissor = None
 
     def _floor_rows(self, t: Tile) -> Rect | None:
