@@ -100,7 +100,7 @@ def _same_base(a, b) -> bool:
     """Whether two frames' base keys match; a camera shifted along the floor gets a rotation and
     an offset from the centre a few ulps off, which must not redraw the base."""
     return b is not None and len(a) == len(b) and all(
-        x[:3] == y[:3] and np.allclose(x[3], y[3], rtol=0, atol=1e-9) for x, y in zip(a, b))
+        x[:3] == y[:3] and float(np.abs(x[3] - y[3]).max()) <= 1e-9 for x, y in zip(a, b))
 
 
 @dataclass(frozen=True)
@@ -205,11 +205,11 @@ class Background:
         """A moving grid (``plan.lines``) drawn into ``target`` over the whole base, then
         ``texture`` made the same (the shadows read it); depth reset. Whole-frame copies: on a
         CPU rasteriser a scissored one costs ~10 ns a pixel, an unscissored one a memory copy.
-        (Nothing here tests or writes depth, so the far plane copied in stays in both.)"""
+        (Nothing here tests or writes depth, so the far plane copied in stays.)"""
         self.ctx.scissor = None
         self.ctx.copy_framebuffer(target, self._base_fbo)
         self._grid(plan.lines)
-        self.ctx.copy_framebuffer(self._fbo, target)
+        self.ctx.copy_framebuffer(self._colour_fbo, target)
         target.use()
 
     def restore(self, target, rect: Rect | None, multisampled: bool) -> None:

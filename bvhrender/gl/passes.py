@@ -88,11 +88,13 @@ def _floor_axes(up: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]
     return axes
 
 
-def floor_colours(bg: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """Floor and grid-line colours a step lighter than a dark background (darker than a light one)."""
-    bg = np.asarray(bg, float)
-    step = 1.0 if bg @ (0.299, 0.587, 0.114) < 0.5 else -1.0
-    return np.clip(bg + step * 0.045, 0, 1), np.clip(bg + step * 0.17, 0, 1)
+@lru_cache(maxsize=8)
+def floor_colours(bg: tuple[float, float, float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """Floor and grid-line colours a step lighter than a dark background (darker than a light
+    one). (Asked for by every tile of every frame, of a render's one background: kept.)"""
+    rgb = np.asarray(bg, float)
+    step = 1.0 if rgb @ (0.299, 0.587, 0.114) < 0.5 else -1.0
+    return tuple(np.clip(rgb + step * 0.045, 0, 1).tolist()), tuple(np.clip(rgb + step * 0.17, 0, 1).tolist())
 
 
 def label_image(mask: np.ndarray, shadow: int) -> np.ndarray:
@@ -161,7 +163,7 @@ class Passes:
                   "u_eye": tuple(cam.eye), "u_up": tuple(stage.up), "u_axis_u": tuple(axis_u),
                   "u_axis_v": tuple(axis_v), "u_ground": stage.ground, "u_centre": tuple(t.centre),
                   "u_fade": t.fade, "u_spacing": stage.spacing, "u_bg": tuple(stage.background),
-                  "u_floor": tuple(floor), "u_line": tuple(line)}
+                  "u_floor": floor, "u_line": line}
         for name in self._uniforms(p) & values.keys():
             p[name] = values[name]
         p["u_cam_rot"].write(matrix_bytes(cam.view()[:3, :3].T))
@@ -190,10 +192,10 @@ class Passes:
         axis_u, axis_v = floor_axes(stage.up)
         p["u_phase"] = tuple(np.mod([np.dot(t.centre, axis_u), np.dot(t.centre, axis_v)], stage.spacing))
         floor, line = floor_colours(stage.background)
-        p["u_delta"] = tuple(abs(line - floor))
+        p["u_delta"] = tuple(abs(a - b) for a, b in zip(line, floor))
         ctx.enable_only(gl.BLEND)
         # lines lighter than the floor add, darker ones take away; the alpha stays the floor's
-        ctx.blend_equation = gl.FUNC_ADD if line.sum() >= floor.sum() else gl.FUNC_REVERSE_SUBTRACT
+        ctx.blend_equation = gl.FUNC_ADD if sum(line) >= sum(floor) else gl.FUNC_REVERSE_SUBTRACT
         ctx.blend_func = gl.DST_ALPHA, gl.ONE, gl.ZERO, gl.ONE
         ctx.viewport = t.viewport
         ctx.scissor = box(rows)
