@@ -56,6 +56,8 @@ class Tile:
     fade: float
     stage: Stage
     bodies: tuple[BodyPose, ...] = ()
+    apart: tuple[np.ndarray, ...] = ()  # several clips in one view: each one's rows again (in any order),
+    # so that the pixels each may touch are bounded apart, not as one rectangle around them all
 
 
 @dataclass(frozen=True, eq=False)

@@ -349,14 +349,16 @@ class Scene:
                 shift = np.zeros((len(chunk), 3)) if track is None else track[np.minimum(chunk, len(track) - 1)]
                 view_rows = np.concatenate([rows[i] for i in v.clips], axis=1)
                 per_view.append((figure.back_to_front(view_rows, v.rig.base.eye + shift), shift))
+            shown = (lambda r: r) if self.additions is None else overlays.visible
             for j, k in enumerate(chunk):
                 tiles = []
                 for v, (view_rows, shift) in zip(self.views, per_view):
                     cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
                     centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
-                    shown = view_rows[j] if self.additions is None else overlays.visible(view_rows[j])
                     poses = tuple(BodyPose(self.bodies[i].mesh, bones[i], j) for i in v.clips) if bones else ()
-                    tiles.append(Tile(v.viewport, cam, shown, tuple(centre), v.fade, v.stage, poses))
+                    apart = tuple(shown(rows[i][j]) for i in v.clips) if len(v.clips) > 1 else ()
+                    tiles.append(Tile(v.viewport, cam, shown(view_rows[j]), tuple(centre), v.fade, v.stage, poses,
+                                      apart))
                 yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
 
     def frame(self, index: int) -> Frame:

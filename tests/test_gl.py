@@ -9,7 +9,7 @@ import bvhrender
 from bvhrender import gl, yuv
 from bvhrender.errors import OptionError, RenderError
 from bvhrender.gl import platform
-from bvhrender.gl.background import footprint
+from bvhrender.gl.background import footprints
 from bvhrender.options import RenderOptions
 
 from conftest import WALK, ZOMBIE
@@ -46,11 +46,29 @@ def test_everything_drawn_lies_in_the_footprint(path, camera, renderer):
         empty = dataclasses.replace(frame.tiles[0], rows=frame.tiles[0].rows[:0])
         renderer.draw(dataclasses.replace(frame, tiles=(empty,)))
         changed = np.abs(with_figure - renderer.rgb()).max(axis=2) > 0
-        x0, y0, x1, y1 = footprint(frame.tiles[0])
+        (x0, y0, x1, y1), = footprints(frame.tiles[0])
         inside = np.zeros_like(changed)
         inside[y0:y1, x0:x1] = True
         assert changed.any() and not (changed & ~inside).any(), k
         assert (x1 - x0) * (y1 - y0) < 0.8 * changed.size  # and it is a bound, not the frame
+
+
+def test_two_clips_in_one_view_are_bounded_apart(renderer):
+    """Two figures in one view (--layout overlay) get a rectangle each, and each holds every
+    pixel its own figure and shadows change: what lies between them is not restored and
+    converted for nothing."""
+    frame = bvhrender.prepare([WALK, ZOMBIE], SMALL, layout="overlay").frame(20)
+    t = frame.tiles[0]
+    rects = footprints(t)
+    assert len(rects) == 2 and len(t.apart) == 2
+    renderer.draw(dataclasses.replace(frame, tiles=(dataclasses.replace(t, rows=t.rows[:0], apart=()),)))
+    empty = renderer.rgb().astype(int)
+    for rows, (x0, y0, x1, y1) in zip(t.apart, rects):
+        renderer.draw(dataclasses.replace(frame, tiles=(dataclasses.replace(t, rows=rows, apart=()),)))
+        changed = np.abs(renderer.rgb() - empty).max(axis=2) > 0
+        inside = np.zeros_like(changed)
+        inside[y0:y1, x0:x1] = True
+        assert changed.any() and not (changed & ~inside).any()
 
 
 def test_shadows_reach_as_far_as_the_bound_says(walk, renderer):

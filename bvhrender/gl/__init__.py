@@ -29,7 +29,7 @@ import threading
 from .. import signals
 from ..errors import OptionError
 from ..frame import Frame
-from .background import Background, clip_rect, footprint
+from .background import Background, clip_rect, footprints, union_all
 from .passes import Passes
 from .platform import create_context, default_device, device_count
 from .readback import Readback, yuv_possible
@@ -144,9 +144,9 @@ class Renderer:
         self._use()
         self.resize(frame.width, frame.height, frame.msaa)
         w, h = self.width, self.height
-        rects = [footprint(t) for t in frame.tiles]
+        parts = [footprints(t) for t in frame.tiles]
         labels = [(lab, clip_rect(lab.rect, w, h)) for lab in frame.labels if lab.mask.size]
-        drawn = [r for r in rects + [r for _, r in labels] if r is not None]
+        drawn = [r for rects in parts for r in rects] + [r for _, r in labels if r is not None]
         plan = self._background.update(frame, drawn, direct=not self.msaa)
         self.ctx.enable_only(self._passes.gl.DEPTH_TEST)
         self.ctx.depth_func = "1"  # the restore writes the far plane's depth wherever it draws
@@ -155,9 +155,9 @@ class Renderer:
             self._background.redraw_floor(self._draw_fbo, plan)
         self._background.restore(self._draw_fbo, plan.restore, multisampled=bool(self.msaa))
         self._readback.changed([*plan.changed, *drawn])
-        for t, rect in zip(frame.tiles, rects):
-            if rect is not None:
-                self._passes.figure(t, rect, self._background.texture)
+        for t, rects in zip(frame.tiles, parts):
+            if rects:
+                self._passes.figure(t, union_all(rects), self._background.texture)
         self.ctx.scissor = None
         self.ctx.viewport = (0, 0, w, h)
         for lab, rect in labels:

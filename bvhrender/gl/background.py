@@ -67,11 +67,17 @@ def shadow_reach(radius: np.ndarray, height: np.ndarray, size: float) -> np.ndar
 _ENDS = [0, 1, 2, 4, 5, 6]  # a.xyz and b.xyz of a capsule row
 
 
-def footprint(t: Tile) -> Rect | None:
-    """The frame pixels the tile's figure and its shadows may touch, a few pixels wider for the
-    soft edges, cut to the tile; the whole tile when a capsule comes near the camera. (Once a
-    frame, so written as few NumPy calls as the maths allows.)"""
-    rows = t.rows
+def footprints(t: Tile) -> list[Rect]:
+    """The frame pixels the tile's figures and their shadows may touch: a rectangle for each
+    clip it shows (``Tile.apart``), none for one with nothing drawn."""
+    found = (_footprint(t, rows) for rows in (t.apart or (t.rows,)))
+    return [rect for rect in found if rect is not None]
+
+
+def _footprint(t: Tile, rows: np.ndarray) -> Rect | None:
+    """What ``rows`` of the tile may touch, a few pixels wider for the soft edges, cut to the
+    tile; the whole tile when a capsule comes near the camera. (Once a frame, so written as few
+    NumPy calls as the maths allows.)"""
     if not len(rows):
         return None
     x, y, w, h = t.viewport
