@@ -71,9 +71,11 @@ def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequen
     # The original's axes span ``radius`` in height; a camera this far shows about that much.
     distance = radius / (2 * math.tan(math.radians(camera.FOV_Y) / 2))
     clip = make(data, skeleton=_rig(kinematic_tree, data.shape[1]), fps=fps)
+    # The original's floor is a plain plane: no grid lines, so the floor under the moving camera
+    # is drawn once
     base = RenderOptions(style="bones", width=width, height=height, camera="follow", distance=distance,
                          title=title or None, color=GROUND_TRUTH if vis_mode == "gt" else GENERATED,
-                         up="y")
+                         up="y", grid=False)
     frames = sorted({int(f) for f in gt_frames})
     if frames:
         options.setdefault("highlight_frames", ",".join(f"{f}:{f + 1}" for f in frames))

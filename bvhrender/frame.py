@@ -29,6 +29,7 @@ class Stage:
     size: float  # figure size: shadow softness, fog reach
     min_px: float = 0.0  # thinnest drawn radius in pixels (sticks stay visible when small)
     bones: bool = True  # bones cast the shadows (the balls on them add nothing but cost)
+    grid: bool = True  # grid lines on the floor
 
 
 @dataclass(frozen=True, eq=False)

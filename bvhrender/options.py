@@ -240,6 +240,7 @@ class RenderOptions(_Options):
     title: str | None = None  # a caption across the top, word-wrapped
     rescale: bool = True  # several clips in different units: bring them to the first one's
     floor: str | float = "auto"  # one of FLOORS, or a height along the up axis in the first clip's units
+    grid: bool = True  # grid lines on the floor (without, a moving camera's floor is drawn once)
     audio: str | None = None  # a sound file muxed into MP4 output
     audio_offset: Time = Time(0.0, True)  # where on the capture's clock the sound starts (positive delays it)
     texture: str | None = None  # an image wrapped around the body (style "body")
@@ -288,6 +289,7 @@ class RenderOptions(_Options):
             raise OptionError("title", f"must be text of at most {MAX_TITLE} characters")
         set_("floor", parse_floor(self.floor))
         set_("rescale", _flag("rescale", self.rescale))
+        set_("grid", _flag("grid", self.grid))
         if self.audio is not None:
             if not isinstance(self.audio, (str, os.PathLike)) or not os.fspath(self.audio):
                 raise OptionError("audio", f"must be a path to a sound file, got {self.audio!r}")

@@ -201,10 +201,11 @@ def _encode(scene: Scene, order: list[int] | None, target: Output, r: Renderer, 
     """Draw ``scene``'s frames ``order`` and stream them into ``target``'s sink."""
     total = scene.length if order is None else len(order)
     # yuv420p made on the GPU is the cheapest to pipe when little changes a frame (a still
-    # camera converts only the figure's rectangle); under a moving camera, whose whole floor
-    # changes, ffmpeg's SIMD conversion of the RGBA readback is cheaper than llvmpipe's
-    still = all(v.rig.still for v in scene.views)
-    fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok and still else "rgba"
+    # camera, or a floor without grid lines, converts only the figure's rectangle); under a
+    # moving grid, the whole floor changes, and ffmpeg's SIMD conversion of the RGBA readback is
+    # cheaper than llvmpipe's
+    scrolls = any(not v.rig.still and v.stage.grid for v in scene.views)
+    fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok and not scrolls else "rgba"
     sound = None if options.audio is None else audio.Track.placed(
         options.audio, scene.timelines[0].capture_time(0)[1],
         options.audio_offset.seconds(scene.clips[0].frame_time), float(total / frame_rate(scene.fps)))

@@ -276,7 +276,7 @@ class Scene:
         for t, rig in zip(tiles, rigs):
             size = max(sizes[i] for i in t.group)
             stage = Stage(parse_color(o.background), tuple(self.upv), min(grounds[i] for i in t.group),
-                          figure.grid_spacing(size), size, min_px=0.6, bones=o.style != "points")
+                          figure.grid_spacing(size), size, min_px=0.6, bones=o.style != "points", grid=o.grid)
             reach = max(float(np.ptp(boxes[i].reshape(-1, 3) @ floor.T, axis=0).max()) for i in t.group)
             views.append(View(t.viewport, t.group, rig, stage, max(2.2 * size, 0.6 * reach if rig.still else 0.0),
                               t.angle))

@@ -18,16 +18,18 @@ SMALL = RenderOptions(width=160, height=120)
 SMALL_SIZE = (SMALL.width, SMALL.height)
 
 
-@pytest.mark.parametrize("camera, layout, count", [("fit", "side", 1), ("follow", "side", 1), ("fit", "side", 2),
-                                                   ("follow", "overlay", 2), ("fit", "overlay", 2)])
-def test_gpu_yuv_matches_the_reference_conversion_frame_after_frame(camera, layout, count, renderer):
+@pytest.mark.parametrize("camera, layout, count, grid", [
+    ("fit", "side", 1, True), ("follow", "side", 1, True), ("follow", "side", 1, False), ("fit", "side", 2, True),
+    ("follow", "overlay", 2, True), ("fit", "overlay", 2, True)])
+def test_gpu_yuv_matches_the_reference_conversion_frame_after_frame(camera, layout, count, grid, renderer):
     """Every frame of a sequence, converted only where it changed, is the reference conversion
-    of the whole frame: the MP4's pixels, with labels, floors that scroll, several clips (two
-    tiles: rectangles far apart, converted apiece), and one renderer going on to the next render
-    (as a batch worker's does)."""
+    of the whole frame: the MP4's pixels, with labels, floors that scroll (or, without grid
+    lines, slide unchanged under the camera), several clips (two tiles: rectangles far apart,
+    converted apiece), and one renderer going on to the next render (as a batch worker's does)."""
     for path in (WALK, ZOMBIE):
         clips = [path] * count
-        scene = bvhrender.prepare(clips, width=96, height=72, label=True, camera=camera, layout=layout, end=30)
+        scene = bvhrender.prepare(clips, width=96, height=72, label=True, camera=camera, layout=layout, end=30,
+                                  grid=grid)
         for frame in scene.frames():
             renderer.draw(frame)
             got = renderer.yuv420p().astype(int)
@@ -51,6 +53,22 @@ def test_everything_drawn_lies_in_the_footprint(path, camera, renderer):
         inside[y0:y1, x0:x1] = True
         assert changed.any() and not (changed & ~inside).any(), k
         assert (x1 - x0) * (y1 - y0) < 0.8 * changed.size  # and it is a bound, not the frame
+
+
+def test_a_floor_without_grid_lines_is_the_same_under_a_moving_camera(renderer):
+    """--no-grid: what a follow camera slides over looks the same from every frame (so a frame
+    changes only where its figure is); with grid lines the floor moves."""
+    for grid in (True, False):
+        scene = bvhrender.prepare(WALK, SMALL, camera="follow", grid=grid)
+        floors = []
+        for k in (10, scene.length - 10):
+            frame = scene.frame(k)
+            assert frame.tiles[0].camera.eye.tolist() != scene.frame(10).tiles[0].camera.eye.tolist() or k == 10
+            empty = dataclasses.replace(frame.tiles[0], rows=frame.tiles[0].rows[:0])
+            renderer.draw(dataclasses.replace(frame, tiles=(empty,)))
+            floors.append(renderer.rgb().astype(int))
+        moved = np.abs(floors[0] - floors[1]).max()
+        assert (moved > 4) if grid else (moved == 0), grid
 
 
 def test_two_clips_in_one_view_are_bounded_apart(renderer):

@@ -15,7 +15,7 @@ from bvhrender.options import ReadOptions, RenderOptions, Time, build, parse_col
     [("fps", math.inf), ("fps", 1e-6), ("fps", 0.0), ("fps", "30"), ("distance", 0.0), ("distance", -3.0),
      ("distance", math.nan), ("azimuth", math.nan), ("elevation", math.inf), ("width", 8), ("width", "160"),
      ("width", 160.0), ("width", True), ("height", 10**6), ("style", "blobs"), ("preset", "fastest"), ("crf", 60),
-     ("msaa", 3), ("msaa", "4"), ("color", "#12"), ("background", None), ("label", "no"), ("label", 1),
+     ("msaa", 3), ("msaa", "4"), ("color", "#12"), ("background", None), ("label", "no"), ("label", 1), ("grid", "no"),
      ("start", "abc"), ("start", -5), ("end", "infs"), ("view", "under"), ("layout", None)],
 )
 def test_bad_values_are_refused_naming_the_field(field, value):

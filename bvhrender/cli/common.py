@@ -45,6 +45,9 @@ PICTURE: list[Spec] = [
     (("--floor",), dict(type=params.FLOOR, default=_DEFAULTS.floor, show_default=True,
                         help="auto: the level the feet stand on; lowest: under the clip's lowest point; "
                              "or a height along the up axis, in the first clip's units.")),
+    (("--grid/--no-grid",), dict(default=_DEFAULTS.grid, show_default=True,
+                                 help="Grid lines on the floor (without them the floor under a moving camera "
+                                      "is drawn once, as under a still one).")),
     (("--rescale/--no-rescale",), dict(default=_DEFAULTS.rescale, show_default=True,
                                        help="Several clips in different units: bring them to the first clip's "
                                             "(by the unit their heights suggest, else by height).")),

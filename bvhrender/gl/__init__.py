@@ -12,14 +12,17 @@ where the last frame drew and this one will, the shadows, the figure, then the l
 What a CPU rasteriser (Mesa's llvmpipe) charges, which shaped this package:
 - both sides of a branch, for every pixel: a shader that would branch on what a draw or a
   region decides is built twice instead (the yuv planes, the textured body);
-- a whole-frame copy or clear is a memory copy, a scissored one ~10 ns a pixel; a clear of
-  depth alone costs half one of colour and depth;
+- a whole-frame copy is a memory copy, a scissored one ~10 ns a pixel; a clear costs when it
+  is rasterised (~0.25 ms for a 640x480 depth buffer; of depth alone, half one of colour and
+  depth), so the cached background carries a far-plane depth its whole-frame copy brings along;
 - per triangle and per 4x4 block touched: long thin or tiny triangles (a body's faces, trail
   links) cost several times the pixels they cover; grid lines drawn as quads cost ~25 times a
   full-tile pass's per pixel, so the grid is a full pass over the floor's rows instead;
-- every use of a uniform in a fragment shader, for every pixel (~0.2 ms a 640x480 frame):
-  what is linear across the screen comes from the vertex shader instead (the grid's floor
-  coordinates), and constants are compiled in (the yuv matrix).
+- every use of a uniform in a fragment shader, for every pixel (~0.1 ms a 640x480 frame a
+  component), and a texel fetch ~2 ns a pixel: what is linear across the screen comes from
+  the vertex shader (the grid's floor coordinates, the impostors' rays), a draw's own values
+  as flat inputs (next to free), constants are compiled in (the light, the yuv matrix), and
+  what a pass would fetch from the image it draws over comes by blending instead (the grid).
 """
 
 from __future__ import annotations

@@ -164,7 +164,7 @@ class Background:
         base_key = [(t.stage, t.viewport, t.fade, np.concatenate([
             t.camera.view()[:3, :3].ravel(), t.camera.projection().ravel(),
             (t.camera.eye - np.asarray(t.centre)) / t.fade])) for t in tiles]
-        grid_key = [tuple(t.centre) for t in tiles]
+        grid_key = [tuple(t.centre) if t.stage.grid else None for t in tiles]  # no lines: nothing moves
         last = tuple(self._last)
         restore = union_all(last)
         full = (0, 0, self.width, self.height)
@@ -196,7 +196,7 @@ class Background:
         framebuffer, which holds the base elsewhere."""
         self.ctx.enable_only(0)
         for t, rows in zip(tiles, self._floor_rects):
-            if rows is not None:
+            if rows is not None and t.stage.grid:
                 self.passes.grid(t, rows)
 
     def _refresh(self, tiles) -> None:

@@ -3,8 +3,8 @@ grid, the shadows and figure of a tile, a label), each drawing into whatever fra
 bound, inside the scissor box it is given.
 
 - floor: a full-screen triangle ray-casting the floor plane, fogged around the tile's centre;
-- grid: the floor rows drawn again from the floor's image with the grid lines over it, each
-  filtered by its pixel width (grid.*.glsl);
+- grid: one full-tile pass over the floor's rows whose lines, each filtered by its pixel width,
+  blend onto the floor by how much of it shows through the fog (grid.*.glsl);
 - shadows: one instanced draw of soft quads on the floor, each writing the cached floor darkened,
   MIN-blended so the darkest wins and overlaps never darken twice;
 - figure: one instanced draw of ray-cast capsule impostors sorted back to front, exact depth,
