@@ -134,6 +134,7 @@ class Passes:
         self.bodies: BodyPass | None = None  # compiled on the first body drawn
         self._lit = [self.programs["impostor"]]  # the programs using shading.glsl
         self._names: dict[int, set[str]] = {}  # each program's member names, by GL name
+        self._sent: dict[tuple[int, str], object] = {}  # what ``_set`` last gave each (program, uniform)
         self._capacity = 0
         self._instances = None
         self._instance_vaos: dict = {}
@@ -164,9 +165,8 @@ class Passes:
                   "u_axis_v": tuple(axis_v), "u_ground": stage.ground, "u_centre": tuple(t.centre),
                   "u_fade": t.fade, "u_spacing": stage.spacing, "u_bg": tuple(stage.background),
                   "u_floor": floor, "u_line": line}
-        for name in self._uniforms(p) & values.keys():
-            p[name] = values[name]
-        p["u_cam_rot"].write(matrix_bytes(cam.view()[:3, :3].T))
+        values["u_cam_rot"] = matrix_bytes(cam.view()[:3, :3].T)
+        self._set(p, values)
 
     def ground(self, t: Tile) -> None:
         """The sky and the fogged floor over the whole tile."""
@@ -190,9 +190,9 @@ class Passes:
         p = self.programs["grid"]
         self._floor_uniforms(p, t)
         axis_u, axis_v = floor_axes(stage.up)
-        p["u_phase"] = tuple(np.mod([np.dot(t.centre, axis_u), np.dot(t.centre, axis_v)], stage.spacing))
         floor, line = floor_colours(stage.background)
-        p["u_delta"] = tuple(abs(a - b) for a, b in zip(line, floor))
+        self._set(p, {"u_phase": tuple(np.mod([np.dot(t.centre, axis_u), np.dot(t.centre, axis_v)], stage.spacing)),
+                      "u_delta": tuple(abs(a - b) for a, b in zip(line, floor))})
         ctx.enable_only(gl.BLEND)
         # lines lighter than the floor add, darker ones take away; the alpha stays the floor's
         ctx.blend_equation = gl.FUNC_ADD if sum(line) >= sum(floor) else gl.FUNC_REVERSE_SUBTRACT
@@ -271,20 +271,13 @@ class Passes:
         self._figure_key = key
         cam, stage = t.camera, t.stage
         view, proj = cam.view(), cam.projection()
-        s = self.programs["shadow"]
-        s["u_background"] = 0
-        s["u_view_proj"].write(matrix_bytes(proj @ view))
-        s["u_up"] = tuple(stage.up)
-        s["u_ground"] = stage.ground
-        s["u_size"] = stage.size
-        s["u_balls"] = int(not stage.bones)
-        p = self.programs["impostor"]
-        p["u_view"].write(matrix_bytes(view))
-        p["u_proj"] = (proj[0, 0], proj[1, 1])
-        p["u_viewport"] = tuple(float(v) for v in t.viewport)
-        p["u_near"] = cam.near
-        p["u_min_px"] = stage.min_px
-        p["u_depth"] = (proj[2, 2], proj[2, 3])
+        self._set(self.programs["shadow"], {
+            "u_background": 0, "u_view_proj": matrix_bytes(proj @ view), "u_up": tuple(stage.up),
+            "u_ground": stage.ground, "u_size": stage.size, "u_balls": int(not stage.bones)})
+        self._set(self.programs["impostor"], {
+            "u_view": matrix_bytes(view), "u_proj": (proj[0, 0], proj[1, 1]),
+            "u_viewport": tuple(float(v) for v in t.viewport), "u_near": cam.near, "u_min_px": stage.min_px,
+            "u_depth": (proj[2, 2], proj[2, 3])})
         dist = float(np.linalg.norm(cam.target - cam.eye))
         self._shading({"u_up_cam": tuple(view[:3, :3] @ np.asarray(stage.up, float)),
                        "u_bg": tuple(stage.background), "u_fog": (dist, dist + 2.5 * stage.size)})
@@ -292,8 +285,20 @@ class Passes:
     def _shading(self, values: dict) -> None:
         """shading.glsl's uniforms, in each program that uses them."""
         for p in self._lit:
-            for name in self._uniforms(p) & values.keys():
-                p[name] = values[name]
+            self._set(p, values)
+
+    def _set(self, p, values: dict) -> None:
+        """``values`` (numbers, tuples; bytes for a matrix) into those of ``p``'s uniforms it
+        has, but for what it already holds: a moving camera changes a few a frame, and moderngl
+        packs and sends every one it is given (a grid of samples set ~300 a frame)."""
+        names, glo, sent = self._uniforms(p), p.glo, self._sent
+        for name, value in values.items():
+            if name in names and sent.get((glo, name)) != value:
+                if isinstance(value, bytes):
+                    p[name].write(value)
+                else:
+                    p[name] = value
+                sent[glo, name] = value
 
     def _uniforms(self, p) -> set[str]:
         """The names ``p`` has (``name in program`` walks all of them, each time)."""
