@@ -5,11 +5,12 @@ machine is noisy, for the still camera (``fit``) and the moving one (``follow``)
 frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only (the same frames
 pre-rendered, rgb24 through the same x264 settings), end to end, and the ratio end-to-end /
 encode-only; end to end with the overlays ``--trail root --trail feet --contacts`` and the
-skinned ``--style body`` (render-only, end to end, and its ratio to the same encode-only; still
-camera); at 640x480, two captures ``--layout side`` and ``overlay`` against their own
-encode-only, and the whole command from process start on a 3,000-frame capture. Then a faithful minimal
-matplotlib 3-D animation (skipped when matplotlib is missing), the time of a 10-frame clip from
-process start, and peak memory for a 100,000-frame 60-joint synthetic clip.
+skinned ``--style body`` (render-only, end to end, and its ratio to the still camera's
+encode-only and, at 640x480, to its own frames'); at 640x480, two captures ``--layout side``
+and ``overlay`` against their own encode-only, and the whole command from process start on a
+3,000-frame capture. Then a faithful minimal matplotlib 3-D animation (skipped when matplotlib
+is missing), the time of a 10-frame clip from process start, and peak memory for a
+100,000-frame 60-joint synthetic clip.
 
     python bench/bench_render.py [--repeats 3] [--memory-frames 100000] [--quick]
 """
@@ -224,6 +225,10 @@ def main() -> None:
     layouts = {layout: RenderOptions(width=w0, height=h0, camera="fit", layout=layout) for layout in LAYOUTS}
     for layout, opts in layouts.items():
         images[layout] = list(bvhrender.frames(pair, opts, renderer=renderer))
+    styled = {"overlays": OVERLAYS, "body": dict(style="body")}  # at the first size: memory
+    for name, extra in styled.items():
+        images[name] = list(bvhrender.frames(clip, RenderOptions(width=w0, height=h0, camera="fit", **extra),
+                                             renderer=renderer))
     long = long_capture(path, LONG_FRAMES, Path(tmp, "long.bvh"))
     images["long"] = list(bvhrender.frames(long, RenderOptions(width=w0, height=h0, camera="fit"), renderer=renderer))
 
@@ -243,6 +248,8 @@ def main() -> None:
             r.setdefault("body end-to-end", []).append(end_to_end(clip, opts.replace(style="body"), renderer, out))
             if (w, h) != (w0, h0):
                 continue
+            for name in styled:
+                r.setdefault(f"{name} encode-only", []).append(encode_only(images[name], w, h, clip.fps, out))
             for layout, lopts in layouts.items():
                 r.setdefault(f"{layout} encode-only", []).append(encode_only(images[layout], w, h, clip.fps, out))
                 r.setdefault(f"{layout} end-to-end", []).append(end_to_end(pair, lopts, renderer, out))
@@ -260,11 +267,14 @@ def main() -> None:
             still = [a / b for a, b in zip(r[f"{cam} end-to-end"], r["fit encode-only"])]
             print(f"    {cam + ' e2e/encode-only':22s} {statistics.median(ratio):7.2f}   (of the still frames' "
                   f"encode-only: {statistics.median(still):.2f}; target >= {target})")
-        overlays = [a / b for a, b in zip(r["overlays end-to-end"], r["fit encode-only"])]
-        print(f"    {'overlays/encode-only':22s} {statistics.median(overlays):7.2f}   (target >= 0.85; "
-              "--trail root --trail feet --contacts)")
-        body = [a / b for a, b in zip(r["body end-to-end"], r["fit encode-only"])]
-        print(f"    {'body/encode-only':22s} {statistics.median(body):7.2f}   (target >= 0.75)")
+        for name, target, what in (("overlays", 0.85, "; --trail root --trail feet --contacts"), ("body", 0.75, "")):
+            ends = r[f"{name} end-to-end"]
+            plain = statistics.median(a / b for a, b in zip(ends, r["fit encode-only"]))
+            own = ""
+            if f"{name} encode-only" in r:  # its own frames, as encode-only means for the cameras
+                ratio = statistics.median(a / b for a, b in zip(ends, r[f"{name} encode-only"]))
+                own = f"of its own frames' encode-only: {ratio:.2f}; "
+            print(f"    {name + '/encode-only':22s} {plain:7.2f}   ({own}target >= {target}{what})")
         for name, what in [(layout, f"--layout {layout}, two captures") for layout in LAYOUTS] + [
                 ("3,000", "the command from process start, a 3,000-frame capture")]:
             if f"{name} encode-only" in r:
