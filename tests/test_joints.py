@@ -136,6 +136,14 @@ def test_results_in_a_grid_are_rows_of_repetitions(tmp_path):
     assert stats.outputs == (str(tmp_path / "grid.mp4"),) and len(decode(tmp_path / "grid.mp4")[1]) == 6
 
 
+def test_a_grids_empty_places_are_the_background(tmp_path):
+    """Five samples in a 3x2 grid: the sixth place is the background colour, not black."""
+    np.save(tmp_path / "results.npy", mdm_results(samples=5, repetitions=1, frames=8))
+    image = next(bvhrender.frames(str(tmp_path / "results.npy"), layout="grid", width=96, height=64,
+                                  columns=3, background="#336699"))
+    assert (image[56:, 80:] == (0x33, 0x66, 0x99)).all()  # (above it the fifth caption may reach)
+
+
 def test_a_pickle_that_would_run_code_is_refused_and_runs_nothing(tmp_path):
     victim = tmp_path / "pwned.txt"
 

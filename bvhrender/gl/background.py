@@ -172,6 +172,9 @@ class Background:
         if not _same_base(base_key, self._base_key):
             self.ctx.enable_only(0)
             self._base_fbo.use()
+            self.ctx.scissor = None
+            if tiles:  # a grid's empty places (ten samples in twelve) show the background colour
+                self._base_fbo.clear(*tiles[0].stage.background, 0.0, depth=1.0)
             for t in tiles:
                 self.passes.ground(t)
             self._base_key, self._grid_key = base_key, None
