@@ -11,7 +11,8 @@ vec3 lighting(vec3 n, vec3 rd, vec3 p, vec3 up, vec2 fog) {
     float diffuse = max(dot(n, LIGHT), 0.0);
     float hemi = 0.5 + 0.5 * dot(n, up);
     vec3 h = normalize(LIGHT - rd);
-    float spec = pow(max(dot(n, h), 0.0), 40.0);
+    float s = max(dot(n, h), 0.0), s2 = s * s, s8 = s2 * s2 * s2 * s2;
+    float spec = s8 * s8 * s8 * s8 * s8;     // s^40 by products: pow costs a log and an exp
     return vec3(0.22 + 0.18 * hemi + 0.68 * diffuse, 0.12 * spec, smoothstep(fog.x, fog.y, -p.z) * 0.35);
 }
 
