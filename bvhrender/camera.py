@@ -82,7 +82,7 @@ class Camera:
         view = self._view.copy()
         view[:3, 3] = -view[:3, :3] @ cam.eye
         view.flags.writeable = False
-        cam.__dict__.update(_view=view, _projection=self._projection)  # the cached properties' slots
+        cam.__dict__.update(_view=view, _projection=self._projection)  # where cached_property keeps them
         return cam
 
     def project(self, points: np.ndarray, width: int, height: int) -> np.ndarray:

@@ -47,8 +47,10 @@ class BodyPose:
 class Tile:
     """One view in the frame: where it sits (x, y from the top, width, height, in pixels), its
     camera, its capsule rows (M, ROW) float32 sorted back to front, the floor point where the
-    fog is thinnest and the fog's radius there, its stage, and its skinned bodies (whose
-    shadows and footprint come from capsule rows that draw nothing: alpha below 0)."""
+    fog is thinnest and the fog's radius there, its stage, its skinned bodies (whose shadows
+    and footprint come from capsule rows that draw nothing: alpha below 0), and, when it shows
+    several clips, each one's rows again (``apart``, in any order): the pixels each may touch
+    are bounded apart, not as one rectangle around them all."""
 
     viewport: tuple[int, int, int, int]
     camera: Camera
@@ -57,8 +59,7 @@ class Tile:
     fade: float
     stage: Stage
     bodies: tuple[BodyPose, ...] = ()
-    apart: tuple[np.ndarray, ...] = ()  # several clips in one view: each one's rows again (in any order),
-    # so that the pixels each may touch are bounded apart, not as one rectangle around them all
+    apart: tuple[np.ndarray, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

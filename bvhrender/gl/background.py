@@ -7,7 +7,9 @@ camera moves. Each frame then copies back only the rectangle the figure touched 
 touches now: its *footprint*, every capsule end projected with its radius and its shadow's
 reach on the floor. When a camera slides along the floor (only the grid moves), the frame takes
 the whole base and its grid lines drawn straight into it, then the background is made the same:
-two whole-frame copies (memory copies, far cheaper than scissored ones on a CPU rasteriser).
+two whole-frame copies (memory copies, far cheaper than scissored ones on a CPU rasteriser). A
+floor without grid lines (``Stage.grid`` off) looks the same from wherever it slides to, so
+there nothing moves.
 """
 
 from __future__ import annotations
@@ -195,8 +197,8 @@ class Background:
         return tuple(r for r in self._floor_rects if r is not None)
 
     def _grid(self, tiles) -> None:
-        """The tiles' floor rows with their grid lines, drawn from the base into the bound
-        framebuffer, which holds the base elsewhere."""
+        """The tiles' grid lines, over their floor rows in the bound framebuffer (which holds the
+        base)."""
         self.ctx.enable_only(0)
         for t, rows in zip(tiles, self._floor_rects):
             if rows is not None and t.stage.grid:
