@@ -1,9 +1,9 @@
 #version 330
 // The background without its grid: a gentle gradient, and a floor plane that fades into it
 // with distance from the figure. The ray through each pixel meets the floor analytically. The
-// grid lines are drawn over it by grid.*.glsl, which read the floor's fog from the alpha; a
-// camera that only slides along the floor (follow) sees this same image every frame, so it is
-// drawn once.
+// alpha is how much of the floor shows through the fog, which scales the grid lines that
+// grid.*.glsl blend over it; a camera that only slides along the floor (follow) sees this same
+// image every frame, so it is drawn once.
 uniform vec4 u_viewport;     // x, y, w, h of this tile in pixels
 uniform vec2 u_proj;         // P[0][0], P[1][1] of the projection (P[1][1] < 0: Y flipped)
 uniform mat3 u_cam_rot;      // camera-to-world rotation
