@@ -6,8 +6,9 @@ frames/s of render-only (draw + GPU yuv readback, no encoder), encode-only (the 
 pre-rendered, rgb24 through the same x264 settings), end to end, and the ratio end-to-end /
 encode-only; end to end with the overlays ``--trail root --trail feet --contacts`` and the
 skinned ``--style body`` (render-only, end to end, and its ratio to the still camera's
-encode-only and, at 640x480, to its own frames'); at 640x480, two captures ``--layout side``
-and ``overlay`` against their own encode-only, and the whole command from process start on a
+encode-only and, at 640x480, to its own frames'); at 640x480, a follow camera over a floor
+without grid lines (``--no-grid``), two captures ``--layout side`` and ``overlay``, each against
+their own encode-only, and the whole command from process start on a
 3,000-frame capture. Then a faithful minimal matplotlib 3-D animation (skipped when matplotlib
 is missing), the time of a 10-frame clip from process start, and peak memory for a
 100,000-frame 60-joint synthetic clip.
@@ -225,10 +226,12 @@ def main() -> None:
     layouts = {layout: RenderOptions(width=w0, height=h0, camera="fit", layout=layout) for layout in LAYOUTS}
     for layout, opts in layouts.items():
         images[layout] = list(bvhrender.frames(pair, opts, renderer=renderer))
-    styled = {"overlays": OVERLAYS, "body": dict(style="body")}  # at the first size: memory
+    # at the first size only (the frames are held in memory): overlays, the body, a follow camera
+    # over a floor without grid lines
+    styled = {"overlays": dict(camera="fit", **OVERLAYS), "body": dict(camera="fit", style="body"),
+              "no-grid": dict(camera="follow", grid=False)}
     for name, extra in styled.items():
-        images[name] = list(bvhrender.frames(clip, RenderOptions(width=w0, height=h0, camera="fit", **extra),
-                                             renderer=renderer))
+        images[name] = list(bvhrender.frames(clip, RenderOptions(width=w0, height=h0, **extra), renderer=renderer))
     long = long_capture(path, LONG_FRAMES, Path(tmp, "long.bvh"))
     images["long"] = list(bvhrender.frames(long, RenderOptions(width=w0, height=h0, camera="fit"), renderer=renderer))
 
@@ -250,6 +253,8 @@ def main() -> None:
                 continue
             for name in styled:
                 r.setdefault(f"{name} encode-only", []).append(encode_only(images[name], w, h, clip.fps, out))
+            r.setdefault("no-grid end-to-end", []).append(
+                end_to_end(clip, RenderOptions(width=w, height=h, **styled["no-grid"]), renderer, out))
             for layout, lopts in layouts.items():
                 r.setdefault(f"{layout} encode-only", []).append(encode_only(images[layout], w, h, clip.fps, out))
                 r.setdefault(f"{layout} end-to-end", []).append(end_to_end(pair, lopts, renderer, out))
@@ -275,6 +280,10 @@ def main() -> None:
                 ratio = statistics.median(a / b for a, b in zip(ends, r[f"{name} encode-only"]))
                 own = f"of its own frames' encode-only: {ratio:.2f}; "
             print(f"    {name + '/encode-only':22s} {plain:7.2f}   ({own}target >= {target}{what})")
+        if "no-grid encode-only" in r:
+            ratio = [a / b for a, b in zip(r["no-grid end-to-end"], r["no-grid encode-only"])]
+            print(f"    {'no-grid e2e/encode-only':22s} {statistics.median(ratio):7.2f}   (--camera follow --no-grid, "
+                  "of its own frames' encode-only)")
         for name, what in [(layout, f"--layout {layout}, two captures") for layout in LAYOUTS] + [
                 ("3,000", "the command from process start, a 3,000-frame capture")]:
             if f"{name} encode-only" in r:
