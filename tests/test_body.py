@@ -286,6 +286,22 @@ def test_texture_wraps_an_image_around_the_body(tmp_path, renderer):
     assert ((body_px[:, 0] - body_px[:, 2]) > 40).sum() > 20 and ((body_px[:, 2] - body_px[:, 0]) > 40).sum() > 20
 
 
+def test_texture_is_wrapped_in_cells_not_scattered(tmp_path, renderer):
+    """A coarse checker shows as whole cells on the body: neighbouring body pixels mostly take
+    the same colour (texture coordinates read from the wrong place, as they once were, scatter
+    the image into speckle, where a neighbour matches about half the time)."""
+    tex = checker(tmp_path / "checker.png", n=2)
+    size = dict(width=2 * W, height=2 * H, style="body", indices=[50], renderer=renderer)
+    plain = next(bvhrender.frames(WALK, **size)).astype(int)
+    textured = next(bvhrender.frames(WALK, texture=str(tex), **size)).astype(int)
+    body_px = np.abs(plain - textured).max(axis=2) > 40
+    red = textured[..., 0] > textured[..., 2]
+    across = body_px[:, 1:] & body_px[:, :-1]
+    down = body_px[1:] & body_px[:-1]
+    same = np.r_[(red[:, 1:] == red[:, :-1])[across], (red[1:] == red[:-1])[down]].mean()
+    assert body_px.sum() > 500 and same > 0.75, same
+
+
 def test_texture_errors(tmp_path):
     out = tmp_path / "a.png"
     r = run_bvhrender(WALK, "-o", out, "--texture", tmp_path / "nothing.png", "--start", "0", "--end", "1",

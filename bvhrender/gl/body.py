@@ -1,8 +1,9 @@
 """The body pass: skinned meshes (``frame.BodyPose``), then their silhouettes' anti-aliasing fins.
 
 Each body is skinned and lit once a frame into a buffer by transform feedback
-(body_skin.vert.glsl), which its faces and its fins (body.geom.glsl) then both read: the fins'
-geometry shader sees every edge, and skinning there again would cost four times the vertices.
+(body_skin.vert.glsl), which its faces then read as vertices, and its fins (body.geom.glsl, one
+point per edge) as a texture the buffer is copied into: skinning again there would cost four
+times the vertices, and a CPU rasteriser runs a vertex shader per index of an indexed draw.
 
 Each mesh's buffers are made once and kept for the last few meshes drawn (a render draws one
 per clip; a batch of one rig keeps meeting the same cached mesh); a chunk of frames' bone
@@ -19,6 +20,7 @@ import numpy as np
 from ..frame import Tile
 
 _KEEP = 8  # meshes whose buffers stay on the GPU
+ROW = 1024  # vertices to a row of the textures the fins read (body.geom.glsl's BODY_ROW)
 
 
 class BodyPass:
@@ -33,11 +35,14 @@ class BodyPass:
         # uniform, which a CPU rasteriser would take both sides of for every pixel.
         self.mesh = {textured: program("body.vert.glsl", "body.frag.glsl", {"TEXTURED": "1"} if textured else None)
                      for textured in (False, True)}
-        self.fins = {textured: program("body.vert.glsl", "body.frag.glsl", {"TEXTURED": "1"} if textured else None,
+        self.fins = {textured: program("body_fins.vert.glsl", "body.frag.glsl",
+                                       {"BODY_ROW": str(ROW), **({"TEXTURED": "1"} if textured else {})},
                                        geometry="body.geom.glsl") for textured in (False, True)}
         self.skin["u_bones"] = 0
         for p in (self.mesh[True], self.fins[True]):
             p["u_texture"] = 1
+        for p in self.fins.values():
+            p["u_skinned"], p["u_static"] = 2, 3
         self._meshes: OrderedDict[int, _OnGpu] = OrderedDict()  # by id(mesh), the last used last
 
     def _on_gpu(self, mesh) -> _OnGpu:
@@ -76,6 +81,7 @@ class BodyPass:
             got.bones.use(0)
             self.skin["u_row"] = pose.row
             got.skin.transform(got.skinned, gl.POINTS, vertices=len(pose.mesh.vertices))
+            got.skinned_texture.write(got.skinned)  # a copy on the GPU, for the fins
         ctx.enable(gl.DEPTH_TEST | gl.CULL_FACE)
         ctx.disable(gl.BLEND)
         ctx.front_face = "cw"  # the projection flips Y, and with it the winding on screen
@@ -89,7 +95,9 @@ class BodyPass:
         ctx.depth_mask = False
         ctx.depth_func = "<="
         for _, got in bodies:
-            got.draw(got.fins, gl.LINES_ADJACENCY)
+            got.skinned_texture.use(2)
+            got.static_texture.use(3)
+            got.draw(got.fins, gl.POINTS)
         ctx.depth_mask = True
         ctx.depth_func = "<"
         ctx.disable(gl.BLEND)
@@ -104,15 +112,24 @@ class _OnGpu:
         data = np.concatenate([mesh.vertices, mesh.normals, mesh.joints, mesh.weights, mesh.uvs, mesh.colors],
                               axis=1).astype(np.float32)
         vbo = ctx.buffer(np.ascontiguousarray(data).tobytes())
-        self.skinned = ctx.buffer(reserve=len(mesh.vertices) * 9 * 4)  # position, normal, light
+        rows = -(-len(mesh.vertices) // ROW)
+        self.skinned = ctx.buffer(reserve=rows * ROW * 9 * 4)  # position, normal, light; whole rows
+        # the fins' textures (body.geom.glsl): the skinned vertices, copied in each frame, and
+        # each vertex's texture coordinates and colour
+        self.skinned_texture = ctx.texture((3 * ROW, rows), 3, dtype="f4")
+        static = np.zeros((rows * ROW, 6), np.float32)
+        static[: len(mesh.vertices)] = np.concatenate([mesh.uvs, mesh.colors], axis=1)
+        self.static_texture = ctx.texture((2 * ROW, rows), 3, static.tobytes(), dtype="f4")
+        for tex in (self.skinned_texture, self.static_texture):
+            tex.filter = (gl.NEAREST, gl.NEAREST)
         textured = mesh.texture is not None
         # the textured build takes the texture coordinates, the other the colours
         layout = [(self.skinned, "3f 12x 3f", "in_position", "in_light"),
-                  (vbo, "56x 3f", "in_uv") if textured else (vbo, "68x 3f", "in_color")]
+                  (vbo, "56x 3f 12x", "in_uv") if textured else (vbo, "68x 3f", "in_color")]
         faces = ctx.buffer(np.ascontiguousarray(mesh.triangles, np.uint32).tobytes())
         edges = ctx.buffer(np.ascontiguousarray(mesh.edges, np.uint32).tobytes())
         self.faces = ctx.vertex_array(passes.mesh[textured], layout, faces, index_element_size=4)
-        self.fins = ctx.vertex_array(passes.fins[textured], layout, edges, index_element_size=4)
+        self.fins = ctx.vertex_array(passes.fins[textured], [(edges, "4u", "in_edge")])
         self.skin = ctx.vertex_array(passes.skin, [(vbo, "3f 3f 4f 4f 24x", "in_position", "in_normal",
                                                     "in_joints", "in_weights")])
         self.texture = None
@@ -124,7 +141,8 @@ class _OnGpu:
         self.mesh, self.ctx, self.gl = mesh, ctx, gl  # holding the mesh keeps its id from being reused
         self.bones = None  # the texture of the chunk last uploaded...
         self.bones_of = None  # ... and which array it holds (compared by identity)
-        self._objects = [vbo, self.skinned, faces, edges, self.faces, self.fins, self.skin, self.texture]
+        self._objects = [vbo, self.skinned, self.skinned_texture, self.static_texture, faces, edges, self.faces,
+                         self.fins, self.skin, self.texture]
 
     def upload(self, bones: np.ndarray) -> None:
         """A chunk's dual quaternions (K, N, 8) as a (2N x K) RGBA float texture, unless it is there."""

@@ -1,6 +1,6 @@
 #version 330
 // The skinned body's vertices (body_skin.vert.glsl made them, in camera space) projected, with
-// their texture coordinates and colours, for its faces and, through body.geom.glsl, its fins.
+// their texture coordinates and colours, for its faces (its fins: body.geom.glsl).
 uniform mat4 u_proj;
 in vec3 in_position;
 in vec3 in_light;
