@@ -50,7 +50,11 @@ class Tile:
     fog is thinnest and the fog's radius there, its stage, its skinned bodies (whose shadows
     and footprint come from capsule rows that draw nothing: alpha below 0), and, when it shows
     several clips, each one's rows again (``apart``, in any order): the pixels each may touch
-    are bounded apart, not as one rectangle around them all."""
+    are bounded apart, not as one rectangle around them all.
+
+    ``bounds``: those pixels, a rectangle per clip with anything drawn (``bounds.footprints``),
+    as the scene works them out for a chunk of frames at once; None (a tile made by hand), and
+    the renderer works them out. A tile copied with rows that reach further needs None."""
 
     viewport: tuple[int, int, int, int]
     camera: Camera
@@ -60,6 +64,7 @@ class Tile:
     stage: Stage
     bodies: tuple[BodyPose, ...] = ()
     apart: tuple[np.ndarray, ...] = ()
+    bounds: tuple[tuple[int, int, int, int], ...] | None = None
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,7 +22,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from . import camera, figure, floor, overlays, timeline, units
+from . import bounds, camera, figure, floor, overlays, timeline, units
 from .errors import OptionError, RenderError
 from .frame import BodyPose, Frame, Stage, Tile
 from .labels import Labels
@@ -348,17 +348,20 @@ class Scene:
                 track = v.rig.track
                 shift = np.zeros((len(chunk), 3)) if track is None else track[np.minimum(chunk, len(track) - 1)]
                 view_rows = np.concatenate([rows[i] for i in v.clips], axis=1)
-                per_view.append((figure.back_to_front(view_rows, v.rig.base.eye + shift), shift))
+                eyes = v.rig.base.eye + shift
+                found = [bounds.footprints(rows[i], eyes, v.rig.base, v.stage, v.viewport) for i in v.clips]
+                per_view.append((figure.back_to_front(view_rows, eyes), shift,
+                                 [tuple(r for r in rects if r is not None) for rects in zip(*found)]))
             shown = (lambda r: r) if self.additions is None else overlays.visible
             for j, k in enumerate(chunk):
                 tiles = []
-                for v, (view_rows, shift) in zip(self.views, per_view):
+                for v, (view_rows, shift, rects) in zip(self.views, per_view):
                     cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
                     centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
                     poses = tuple(BodyPose(self.bodies[i].mesh, bones[i], j) for i in v.clips) if bones else ()
                     apart = tuple(shown(rows[i][j]) for i in v.clips) if len(v.clips) > 1 else ()
                     tiles.append(Tile(v.viewport, cam, shown(view_rows[j]), tuple(centre), v.fade, v.stage, poses,
-                                      apart))
+                                      apart, rects[j]))
                 yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
 
     def frame(self, index: int) -> Frame:

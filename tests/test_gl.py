@@ -89,6 +89,21 @@ def test_two_clips_in_one_view_are_bounded_apart(renderer):
         assert changed.any() and not (changed & ~inside).any()
 
 
+@pytest.mark.parametrize("clips, options", [
+    ([WALK], dict(camera="follow")), ([WALK, ZOMBIE], dict(layout="overlay")),
+    ([WALK, ZOMBIE], dict(layout="side", camera="follow")), ([WALK], dict(style="body", camera="fit")),
+    ([WALK], dict(trail=("root", "feet"), contacts=True, camera="follow"))])
+def test_the_scenes_bounds_for_a_chunk_are_each_frames_own(clips, options):
+    """The footprints a scene works out for a whole chunk of frames at once are those of each
+    frame's tile on its own (the renderer's, for a tile made by hand): per clip, sliding
+    cameras, a body's shadow casters, overlays whose undrawn rows are left out."""
+    scene = bvhrender.prepare(clips, SMALL, **options)
+    for frame in scene.frames(range(0, scene.length, 5)):
+        for t in frame.tiles:
+            assert t.bounds is not None and len(t.bounds) == len(t.apart or (t.rows,))
+            assert footprints(t) == footprints(dataclasses.replace(t, bounds=None)), frame.index
+
+
 def test_shadows_reach_as_far_as_the_bound_says(walk, renderer):
     """With the bound shrunk to the capsules alone, shadow pixels fall outside it: the shadow
     part of the footprint is needed, so the test above would catch a shader reaching further."""

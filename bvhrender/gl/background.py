@@ -4,8 +4,8 @@ Two cached images of the frame: the *base* (sky and fogged floor), redrawn only 
 turns or a floor changes (a follow camera only slides along the floor, taking its fog with it,
 so it never does), and the *background* (the base with its grid lines), redrawn only when a
 camera moves. Each frame then copies back only the rectangle the figure touched last frame or
-touches now: its *footprint*, every capsule end projected with its radius and its shadow's
-reach on the floor. When a camera slides along the floor (only the grid moves), the frame takes
+touches now: its *footprint* (``bounds.py``: every capsule end projected with its radius and
+its shadow's reach on the floor). When a camera slides along the floor (only the grid moves), the frame takes
 the whole base and its grid lines drawn straight into it, then the background is made the same:
 two whole-frame copies (memory copies, far cheaper than scissored ones on a CPU rasteriser). A
 floor without grid lines (``Stage.grid`` off) looks the same from wherever it slides to, so
@@ -18,10 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import bounds
+from ..bounds import Rect, clip_rect
 from ..frame import Frame, Tile
-from .passes import SHADOW_BASE, SHADOW_HEIGHT, SHADOW_SPREAD, Passes, box, floor_axes
+from .passes import Passes, box, floor_axes
 
-Rect = tuple[int, int, int, int]  # x0, y0, x1, y1 in frame pixels, top-left origin
 # A restore larger than this share of the frame copies the whole frame: on llvmpipe a scissored
 # copy or clear costs ~10 ns a pixel, an unscissored one about what 4% of the frame scissored does.
 _WHOLE = 0.04
@@ -44,14 +45,6 @@ def union_all(rects) -> Rect | None:
     return out
 
 
-def clip_rect(rect, width: int, height: int) -> Rect | None:
-    """``rect`` (floats allowed) cut to the frame, in whole pixels; None when nothing is left."""
-    x0, y0, x1, y1 = rect
-    x0, y0 = max(0, int(x0)), max(0, int(y0))
-    x1, y1 = min(width, int(np.ceil(x1))), min(height, int(np.ceil(y1)))
-    return (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
-
-
 def clear_depth(target, viewport: tuple[int, int, int, int]) -> None:
     """Depth reset inside ``viewport`` and colour left alone: the copy that follows writes it,
     and a CPU rasteriser's clear of both costs about twice one of depth alone."""
@@ -61,47 +54,14 @@ def clear_depth(target, viewport: tuple[int, int, int, int]) -> None:
     target.use()  # moderngl hands a mask to GL when a framebuffer is cleared or used, not when set
 
 
-def shadow_reach(radius: np.ndarray, height: np.ndarray, size: float) -> np.ndarray:
-    """How far from its axis a capsule's shadow reaches on the floor (shaders/shadow_reach.glsl)."""
-    return radius + SHADOW_SPREAD * np.clip(height, 0, SHADOW_HEIGHT * size) + SHADOW_BASE * size
-
-
-_ENDS = [0, 1, 2, 4, 5, 6]  # a.xyz and b.xyz of a capsule row
-
-
 def footprints(t: Tile) -> list[Rect]:
-    """The frame pixels the tile's figures and their shadows may touch: a rectangle for each
-    clip it shows (``Tile.apart``), none for one with nothing drawn."""
-    found = (_footprint(t, rows) for rows in (t.apart or (t.rows,)))
+    """The frame pixels the tile's figures and their shadows may touch (``bounds``): a
+    rectangle for each clip it shows (``Tile.apart``), none for one with nothing drawn."""
+    if t.bounds is not None:
+        return list(t.bounds)
+    found = (bounds.footprints(rows[None], t.camera.eye[None], t.camera, t.stage, t.viewport)[0]
+             for rows in (t.apart or (t.rows,)))
     return [rect for rect in found if rect is not None]
-
-
-def _footprint(t: Tile, rows: np.ndarray) -> Rect | None:
-    """What ``rows`` of the tile may touch, a few pixels wider for the soft edges, cut to the
-    tile; the whole tile when a capsule comes near the camera. (Once a frame, so written as few
-    NumPy calls as the maths allows.)"""
-    if not len(rows):
-        return None
-    x, y, w, h = t.viewport
-    cam, stage = t.camera, t.stage
-    up = np.asarray(stage.up)
-    ends = rows[:, _ENDS].reshape(-1, 3)  # a0, b0, a1, b1, ...
-    radius = np.repeat(rows[:, 3], 2)
-    height = ends @ up - stage.ground
-    low = height < SHADOW_HEIGHT * stage.size  # higher parts cast no shadow
-    points = np.concatenate([ends, ends[low] - np.multiply.outer(height[low], up)])
-    reach = np.concatenate([radius, shadow_reach(radius[low], height[low], stage.size)])
-    view, proj = cam.view(), cam.projection()
-    p = points @ view[:3, :3].T + view[:3, 3]
-    depth = -p[:, 2]
-    if (depth - reach <= cam.near).any():
-        return clip_rect((x, y, x + w, y + h), x + w, y + h)
-    extent = reach * (abs(proj[1, 1]) * h / 2 * 1.15) / (depth - reach) + 3
-    px = (proj[0, 0] * p[:, 0] / depth + 1) * (w / 2)
-    py = (proj[1, 1] * p[:, 1] / depth + 1) * (h / 2)
-    lo = x + (px - extent).min(), y + (py - extent).min()
-    hi = x + (px + extent).max(), y + (py + extent).max()
-    return clip_rect((max(x, lo[0]), max(y, lo[1]), min(x + w, hi[0]), min(y + h, hi[1])), x + w, y + h)
 
 
 def _same_base(a, b) -> bool:

@@ -24,16 +24,12 @@ from importlib import resources
 import numpy as np
 
 from .. import yuv
+from ..bounds import SHADOW_BASE, SHADOW_HEIGHT, SHADOW_SPREAD
 from ..errors import RenderError
 from ..frame import ROW, Label, Tile
 from .body import BodyPass
 
-# Soft shadows straight down: parts higher than SHADOW_HEIGHT x figure size cast none, and a
-# shadow reaches further from its capsule the higher it is (shaders/shadow_reach.glsl).
-SHADOW_HEIGHT = 0.35
-SHADOW_SPREAD = 0.30
-SHADOW_BASE = 0.02
-SHADOW_STRENGTH = 0.55
+SHADOW_STRENGTH = 0.55  # how dark a shadow gets (its reach: bounds.py)
 LIGHT = np.array([-0.45, 0.75, 0.55]) / np.linalg.norm([-0.45, 0.75, 0.55])  # in camera space
 
 _LABELS_KEPT = 64  # label textures kept on the GPU, the least recently drawn released first
