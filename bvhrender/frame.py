@@ -52,9 +52,9 @@ class Tile:
     several clips, each one's rows again (``apart``, in any order): the pixels each may touch
     are bounded apart, not as one rectangle around them all.
 
-    ``bounds``: those pixels, a rectangle per clip with anything drawn (``bounds.footprints``),
-    as the scene works them out for a chunk of frames at once; None (a tile made by hand), and
-    the renderer works them out. A tile copied with rows that reach further needs None."""
+    A scene's tiles also carry those pixels as it worked them out for a chunk of frames at once
+    (``bounds``); a tile made or copied by hand (``dataclasses.replace``) does not, and the
+    renderer works them out."""
 
     viewport: tuple[int, int, int, int]
     camera: Camera
@@ -64,18 +64,34 @@ class Tile:
     stage: Stage
     bodies: tuple[BodyPose, ...] = ()
     apart: tuple[np.ndarray, ...] = ()
-    bounds: tuple[tuple[int, int, int, int], ...] | None = None
+
+    @property
+    def bounds(self) -> tuple[tuple[int, int, int, int], ...] | None:
+        """The frame pixels its figures and shadows may touch, a rectangle per clip with anything
+        drawn (``bounds.footprints``), if its scene gave them (``with_bounds``)."""
+        return self.__dict__.get("_bounds")
+
+    def with_bounds(self, rects: tuple[tuple[int, int, int, int], ...]) -> Tile:
+        """This tile, carrying ``rects`` as its ``bounds`` (not a field: a copy made with other
+        rows or another camera must not keep them)."""
+        object.__setattr__(self, "_bounds", rects)
+        return self
 
 
 @dataclass(frozen=True, eq=False)
 class Label:
-    """Text coverage (h, w) float32 with its top-left corner at (x, y) in frame pixels."""
+    """Text coverage (h, w) float32 with its top-left corner at (x, y) in frame pixels.
+
+    ``fixed``: this very object comes in every frame of the render (a name, a caption, not a
+    frame stamp), so the renderer may keep it in its cached background and draw it only when a
+    figure comes over it."""
 
     mask: np.ndarray
     x: int
     y: int
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     shadow: int = 1  # drop-shadow offset in pixels
+    fixed: bool = False
 
     @property
     def rect(self) -> tuple[int, int, int, int]:

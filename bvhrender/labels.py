@@ -87,6 +87,7 @@ class Labels:
                  width: int, height: int, *, overlay: bool, stamped: bool, length: int,
                  captions: list[str | None] | None = None, title: str | None = None):
         sc = self.scale = label_scale(height)
+        self._fixed: dict[int, Label] = {}  # each fixed part's Label, one object for every frame
         margin = 6 * sc
         captions = captions or [None] * len(names)
         self.parts: list[_Part] = []
@@ -134,12 +135,15 @@ class Labels:
         """The labels of output frame ``k``."""
         sc = self.scale
         out = []
-        for part in self.parts:
+        for i, part in enumerate(self.parts):
             mask = part.mask
-            if part.clock is not None:
-                text = text_mask(stamp(part.clock, k), sc)
-                if mask is not None:  # one blank font column between, as in one string
-                    text = np.concatenate([mask, np.zeros((mask.shape[0], sc), np.float32), text], axis=1)
-                mask = text
-            out.append(Label(mask[:, : max(part.room, 0)], part.x, part.y, part.color, sc))
+            if part.clock is None:
+                if i not in self._fixed:
+                    self._fixed[i] = Label(mask[:, : max(part.room, 0)], part.x, part.y, part.color, sc, fixed=True)
+                out.append(self._fixed[i])
+                continue
+            text = text_mask(stamp(part.clock, k), sc)
+            if mask is not None:  # one blank font column between, as in one string
+                text = np.concatenate([mask, np.zeros((mask.shape[0], sc), np.float32), text], axis=1)
+            out.append(Label(text[:, : max(part.room, 0)], part.x, part.y, part.color, sc))
         return tuple(out)

@@ -361,7 +361,7 @@ class Scene:
                     poses = tuple(BodyPose(self.bodies[i].mesh, bones[i], j) for i in v.clips) if bones else ()
                     apart = tuple(shown(rows[i][j]) for i in v.clips) if len(v.clips) > 1 else ()
                     tiles.append(Tile(v.viewport, cam, shown(view_rows[j]), tuple(centre), v.fade, v.stage, poses,
-                                      apart, rects[j]))
+                                      apart).with_bounds(rects[j]))
                 yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
 
     def frame(self, index: int) -> Frame:

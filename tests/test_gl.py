@@ -95,13 +95,47 @@ def test_two_clips_in_one_view_are_bounded_apart(renderer):
     ([WALK], dict(trail=("root", "feet"), contacts=True, camera="follow"))])
 def test_the_scenes_bounds_for_a_chunk_are_each_frames_own(clips, options):
     """The footprints a scene works out for a whole chunk of frames at once are those of each
-    frame's tile on its own (the renderer's, for a tile made by hand): per clip, sliding
-    cameras, a body's shadow casters, overlays whose undrawn rows are left out."""
+    frame's tile on its own (the renderer's, for a tile made or copied by hand, which carries
+    none): per clip, sliding cameras, a body's shadow casters, overlays whose undrawn rows are
+    left out."""
     scene = bvhrender.prepare(clips, SMALL, **options)
     for frame in scene.frames(range(0, scene.length, 5)):
         for t in frame.tiles:
-            assert t.bounds is not None and len(t.bounds) == len(t.apart or (t.rows,))
-            assert footprints(t) == footprints(dataclasses.replace(t, bounds=None)), frame.index
+            copy = dataclasses.replace(t)
+            assert t.bounds is not None and len(t.bounds) == len(t.apart or (t.rows,)) and copy.bounds is None
+            assert footprints(t) == footprints(copy), frame.index
+
+
+@pytest.mark.parametrize("clips, options, share", [
+    (["samples"], dict(layout="grid", width=640, height=480, camera="follow"), 0.8),  # figures cross captions
+    ([WALK, ZOMBIE], dict(layout="side", label=True, title="a title over both tiles"), 0.1)])
+def test_fixed_labels_kept_in_the_background_look_as_drawn_each_frame(tmp_path, clips, options, share, renderer,
+                                                                      monkeypatch):
+    """Names and captions, the same every frame, are kept in the cached background and drawn
+    only where a figure comes over them (taken off first, so they never blend over themselves):
+    every frame is the frame with all its labels drawn afresh, and fewer are drawn."""
+    from bvhrender.gl.background import Background
+
+    from motion_synth import mdm_results
+
+    if clips == ["samples"]:
+        clips = [tmp_path / "results.npy"]
+        np.save(clips[0], mdm_results(samples=5, repetitions=2, frames=40))
+    scene = bvhrender.prepare(clips, SMALL.replace(**options))
+    drawn, taken_off = [], []
+    label, unlabel = renderer._passes.label, Background.unlabel
+    monkeypatch.setattr(renderer._passes, "label", lambda lab, rect: (drawn.append(lab.fixed), label(lab, rect)))
+    monkeypatch.setattr(Background, "unlabel", lambda self, target, rects: (taken_off.extend(rects),
+                                                                            unlabel(self, target, rects)))
+    with gl.Renderer(*SMALL_SIZE) as each:
+        for frame in scene.frames():
+            renderer.draw(frame)
+            afresh = tuple(dataclasses.replace(lab, fixed=False) for lab in frame.labels)
+            each.draw(dataclasses.replace(frame, labels=afresh))
+            np.testing.assert_array_equal(renderer.rgb(), each.rgb())
+    fixed = sum(lab.fixed for lab in frame.labels) * scene.length
+    assert fixed > 0 and sum(drawn) < share * fixed, (sum(drawn), fixed)
+    assert taken_off or share < 0.5  # the grid's figures do come over their captions
 
 
 def test_shadows_reach_as_far_as_the_bound_says(walk, renderer):

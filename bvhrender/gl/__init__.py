@@ -148,24 +148,23 @@ class Renderer:
         self.resize(frame.width, frame.height, frame.msaa)
         w, h = self.width, self.height
         parts = [footprints(t) for t in frame.tiles]
-        labels = [(lab, clip_rect(lab.rect, w, h)) for lab in frame.labels if lab.mask.size]
-        drawn = [r for rects in parts for r in rects] + [r for _, r in labels if r is not None]
-        plan = self._background.update(frame, drawn, direct=not self.msaa)
+        labels = [(lab, rect) for lab in frame.labels if lab.mask.size and (rect := clip_rect(lab.rect, w, h))]
+        plan = self._background.update(frame, [r for rects in parts for r in rects], labels, direct=not self.msaa)
         self.ctx.enable_only(self._passes.gl.DEPTH_TEST)
         self.ctx.depth_func = "1"  # the restore writes the far plane's depth wherever it draws
         self._draw_fbo.use()
         if plan.lines:
             self._background.redraw_floor(self._draw_fbo, plan)
         self._background.restore(self._draw_fbo, plan.restore, multisampled=bool(self.msaa))
-        self._readback.changed([*plan.changed, *drawn])
+        self._background.unlabel(self._draw_fbo, plan.unlabel)
+        self._readback.changed([*plan.changed, *plan.drawn])
         for t, rects in zip(frame.tiles, parts):
             if rects:
                 self._passes.figure(t, union_all(rects), self._background.texture)
         self.ctx.scissor = None
         self.ctx.viewport = (0, 0, w, h)
-        for lab, rect in labels:
-            if rect is not None:
-                self._passes.label(lab, rect)
+        for lab, rect in plan.labels:
+            self._passes.label(lab, rect)
         if self.msaa:
             self.ctx.copy_framebuffer(self._resolve_fbo, self._draw_fbo)
 

@@ -14,13 +14,13 @@ there nothing moves.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .. import bounds
 from ..bounds import Rect, clip_rect
-from ..frame import Frame, Tile
+from ..frame import Frame, Label, Tile
 from .passes import Passes, box, floor_axes
 
 # A restore larger than this share of the frame copies the whole frame: on llvmpipe a scissored
@@ -35,6 +35,12 @@ def union(a: Rect | None, b: Rect | None) -> Rect | None:
     if b is None:
         return a
     return (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]))
+
+
+def intersect(a: Rect, b: Rect) -> Rect | None:
+    """Where two rectangles overlap; None where they do not."""
+    out = (max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3]))
+    return out if out[0] < out[2] and out[1] < out[3] else None
 
 
 def union_all(rects) -> Rect | None:
@@ -73,14 +79,19 @@ def _same_base(a, b) -> bool:
 
 @dataclass(frozen=True)
 class Plan:
-    """What a frame does before its figures: ``Background.texture`` back over ``restore`` (the
-    footprints), or with ``lines``, a moving grid: the tiles' lines drawn anew over the base
-    (``Background.redraw_floor``). ``changed``: where the frame may come to differ from the
-    last one besides what it draws (what the yuv readback must convert again)."""
+    """What a frame does: ``Background.texture`` back over ``restore`` (the footprints), or
+    with ``lines``, a moving grid: the tiles' lines drawn anew over the base
+    (``Background.redraw_floor``); then the labels kept in the base taken off where a figure
+    comes over them (``unlabel``), to be drawn again over it with the others (``labels``).
+    ``changed``: where the frame may come to differ from the last one besides what it draws
+    over the background (``drawn``): what the yuv readback must convert again."""
 
     restore: Rect | None
     lines: tuple[Tile, ...] = ()
     changed: tuple[Rect, ...] = ()
+    labels: tuple[tuple[Label, Rect], ...] = ()
+    unlabel: tuple[Rect, ...] = ()
+    drawn: tuple[Rect, ...] = ()
 
 
 class Background:
@@ -98,30 +109,53 @@ class Background:
         self._depth = ctx.depth_renderbuffer((width, height))
         self._fbo = ctx.framebuffer([self.texture], self._depth)
         self._colour_fbo = ctx.framebuffer([self.texture])  # for scissored copies: colour alone
+        self._bare_tex = ctx.texture((width, height), 4)  # the base before its labels
+        self._bare_fbo = ctx.framebuffer([self._bare_tex])
         for fbo in (self._base_fbo, self._fbo):
             fbo.clear(depth=1.0)
         self._base_key = self._grid_key = None
+        self._labels: tuple[Label, ...] = ()  # the fixed labels of the base's frame (held: compared by identity)
+        self._kept: set[int] = set()  # the ids of those drawn into the base
         self._floor_rects: list[Rect | None] = []  # each tile's floor rows, where grid lines may lie
         self._last: list[Rect] = []  # what the last frame drew over the background
         self._views: list | None = None  # the last frame's cameras and floors
 
     def release(self) -> None:
-        for obj in (self._base_fbo, self._fbo, self._colour_fbo, self._base_tex, self._base_depth, self.texture,
-                    self._depth):
+        for obj in (self._base_fbo, self._fbo, self._colour_fbo, self._bare_fbo, self._base_tex, self._base_depth,
+                    self.texture, self._depth, self._bare_tex):
             obj.release()
 
-    def update(self, frame: Frame, drawn: list[Rect], direct: bool = False) -> Plan:
-        """Bring the caches up to date for ``frame``, whose figures and labels will cover the
-        rectangles ``drawn``; what the frame must restore and draw before them. ``direct``: a grid that
-        only moved (a camera sliding along the floor) is drawn into the frame itself over the
-        base (``redraw_floor``; not for multisampled frames, which cannot take a copy of the
-        single-sample base)."""
+    def update(self, frame: Frame, figures: list[Rect], labels: list[tuple[Label, Rect]],
+               direct: bool = False) -> Plan:
+        """Bring the caches up to date for ``frame``, whose figures will cover the rectangles
+        ``figures`` and whose labels lie in theirs; what the frame must restore and draw.
+        ``direct``: a grid that only moved (a camera sliding along the floor) is drawn into the
+        frame itself over the base (``redraw_floor``), and fixed labels clear of every floor are
+        kept in the base (neither for multisampled frames, which cannot take a copy of a
+        single-sample image)."""
+        keep = labels if direct else []
+        fixed = tuple(lab for lab, _ in keep if lab.fixed)
+        relabel = len(fixed) != len(self._labels) or any(a is not b for a, b in zip(fixed, self._labels))
+        plan = self._cameras(frame, keep, relabel, direct)
+        shown, unlabel = [], []
+        for lab, rect in labels:
+            if id(lab) not in self._kept:
+                shown.append((lab, rect))
+            elif any(intersect(rect, f) for f in figures):  # kept, but a figure comes over it
+                shown.append((lab, rect))
+                unlabel.append(rect)
+        drawn = tuple(figures) + tuple(rect for _, rect in shown)
+        self._last = list(drawn)
+        return replace(plan, labels=tuple(shown), unlabel=tuple(unlabel), drawn=drawn)
+
+    def _cameras(self, frame: Frame, labels: list[tuple[Label, Rect]], relabel: bool, direct: bool) -> Plan:
+        """``update``'s part for the cameras and floors, and the base made anew for new cameras
+        or, ``relabel``, new fixed labels, which it keeps where clear of every floor and label."""
         tiles = frame.tiles
         views = [(t.camera, t.stage, t.viewport, t.fade, t.centre) for t in tiles]
-        if self._views is not None and len(views) == len(self._views) and all(
+        if not relabel and self._views is not None and len(views) == len(self._views) and all(
                 a[0] is b[0] and a[1:] == b[1:] for a, b in zip(views, self._views)):
-            last, self._last = self._last, drawn  # the very cameras of the last frame: caches hold
-            return Plan(union_all(last), (), tuple(last))
+            return Plan(union_all(self._last), (), tuple(self._last))  # the very cameras: caches hold
         self._views = views
         base_key = [(t.stage, t.viewport, t.fade, np.concatenate([
             t.camera.view()[:3, :3].ravel(), t.camera.projection().ravel(),
@@ -131,7 +165,7 @@ class Background:
         restore = union_all(last)
         full = (0, 0, self.width, self.height)
         plan = None
-        if not _same_base(base_key, self._base_key):
+        if relabel or not _same_base(base_key, self._base_key):
             self.ctx.enable_only(0)
             self._base_fbo.use()
             self.ctx.scissor = None
@@ -141,6 +175,7 @@ class Background:
                 self.passes.ground(t)
             self._base_key, self._grid_key = base_key, None
             self._floor_rects = [self._floor_rows(t) for t in tiles]
+            self._keep(labels)
             restore, last = full, (full,)
         if self._grid_key != grid_key:
             if direct and restore != full:  # only the grid moved: drawn in the frame
@@ -150,8 +185,31 @@ class Background:
                 restore = union(restore, union_all(self._floor_rects))
                 last += self._floors()
             self._grid_key = grid_key
-        self._last = drawn
         return plan or Plan(restore, (), last)
+
+    def _keep(self, labels: list[tuple[Label, Rect]]) -> None:
+        """The fixed ``labels`` clear of every floor and of each other drawn into the base just
+        made, which is kept without them too (``unlabel`` takes one off under a figure)."""
+        self._labels = tuple(lab for lab, _ in labels if lab.fixed)
+        self.ctx.copy_framebuffer(self._bare_fbo, self._base_fbo)
+        others = [rect for _, rect in labels]
+        kept = [(lab, rect) for lab, rect in labels if lab.fixed
+                and not any(f is not None and intersect(rect, f) for f in self._floor_rects)
+                and sum(intersect(rect, r) is not None for r in others) == 1]
+        self._base_fbo.use()
+        self.ctx.viewport = (0, 0, self.width, self.height)
+        for lab, rect in kept:
+            self.passes.label(lab, rect)
+        self._kept = {id(lab) for lab, _ in kept}
+
+    def unlabel(self, target, rects: tuple[Rect, ...]) -> None:
+        """The base without its labels back over ``rects`` of ``target`` (kept labels a figure
+        will come over: drawn again over it, they must not blend over themselves)."""
+        self.ctx.viewport = (0, 0, self.width, self.height)
+        for rect in rects:  # a far-plane triangle reading it: for a few thousand pixels, cheaper than a blit
+            self.ctx.scissor = box(rect)
+            self.passes.restore(self._bare_tex)
+        self.ctx.scissor = None
 
     def _floors(self) -> tuple[Rect, ...]:
         return tuple(r for r in self._floor_rects if r is not None)
