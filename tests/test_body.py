@@ -63,6 +63,43 @@ def mesh_pieces(triangles: np.ndarray, n: int) -> int:
     return len({find(i) for i in range(n)})
 
 
+@pytest.mark.parametrize("path", [WALK, ZOMBIE], ids=["walk", "zombie"])
+def test_flat_parts_get_fewer_triangles_and_the_surface_keeps_its_shape(path):
+    """Edge collapses where the body is flat take out around half the triangles surface nets
+    give, keep the topology (the same Euler characteristic, every edge between two triangles),
+    leave every vertex on the surface and keep the thin parts' own triangles."""
+    from bvhrender.body import model, simplify, surface
+
+    clip = bvhrender.load(path)
+    mesh = make_body(clip).mesh
+    up = np.eye(3)[1 if clip.up_axis() == "y" else 2]
+    prims = model.geometry(clip.names, clip.parents, clip.skeleton.is_end_site, body.bind_world(clip)[:, :3, 3],
+                           up).prims
+    span = np.ptp(np.concatenate([prims.a, prims.b]), axis=0).max() + 2 * max(prims.r0.max(), prims.r1.max())
+    cell = span / surface.CELLS
+    values, origin = surface._grid(prims, cell)
+    dense_v, dense_t = surface.surface_nets(values, origin, cell)
+
+    def euler(v, t):
+        return v - 3 * len(t) // 2 + len(t)
+
+    assert 0.4 * len(dense_t) < len(mesh.triangles) < 0.65 * len(dense_t)
+    assert euler(len(mesh.vertices), mesh.triangles) == euler(len(dense_v), dense_t)
+    # as close to the surface as the dense mesh's vertices once moved onto it
+    on_surface = np.abs(surface.field(prims, surface._onto(prims, dense_v, cell)[0])).max()
+    assert np.abs(surface.field(prims, mesh.vertices.astype(float))).max() <= on_surface + 0.01 * cell
+    # a flat mesh collapses and a curved one does not
+    grid = np.stack(np.meshgrid(np.arange(6.0), np.arange(6.0)), -1).reshape(-1, 2)
+    flat_v = np.c_[grid, np.zeros(36)]
+    quads = [(i * 6 + j, i * 6 + j + 1, (i + 1) * 6 + j + 1, (i + 1) * 6 + j) for i in range(5) for j in range(5)]
+    flat_t = np.array([t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))])
+    flat_n = np.tile([0.0, 0.0, 1.0], (36, 1))
+    assert len(simplify.simplify(flat_v, flat_n, flat_t, 1.0)[2]) < len(flat_t)
+    bent = np.c_[0.6 * (-1.0) ** grid, np.full(36, 0.5)]  # ridged both ways: no two neighbours alike
+    bent /= np.linalg.norm(bent, axis=1, keepdims=True)
+    assert len(simplify.simplify(flat_v, bent, flat_t, 1.0)[2]) == len(flat_t)
+
+
 @pytest.mark.parametrize("path", [WALK, ZOMBIE, CHAIN], ids=["walk", "zombie", "chain"])
 def test_mesh_is_closed_one_piece_and_weights_sum_to_one(path):
     clip = bvhrender.load(path)

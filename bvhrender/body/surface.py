@@ -1,6 +1,7 @@
 """A closed, smooth surface around capsules: the smooth union of their signed distances,
 polygonised once with surface nets (one vertex per grid cell the surface crosses, one quad per
-grid edge it crosses), then each vertex moved onto the surface along the gradient.
+grid edge it crosses), then each vertex moved onto the surface along the gradient, and the flat
+parts' triangles merged into fewer (``simplify.py``).
 
 Pure NumPy, vectorised over grid points and vertices; the grid is only evaluated in each
 capsule's own box (a narrow band), so the cost follows the body's volume, not the box around it.
@@ -11,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .profile import Primitives
+from .simplify import simplify
 
 CELLS = 56  # grid cells along the body's largest extent, for frames up to REFERENCE_HEIGHT
 REFERENCE_HEIGHT = 720  # taller frames get proportionally more (up to MAX_CELLS)
@@ -149,16 +151,24 @@ def cells_for(height: int) -> int:
 
 
 def polygonise(prims: Primitives, cells: int = CELLS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Vertices (V, 3), unit normals (V, 3) and triangles (T, 3) of the body's surface."""
+    """Vertices (V, 3), unit normals (V, 3) and triangles (T, 3) of the body's surface, with
+    fewer triangles where it is flat (``simplify``)."""
     span = np.ptp(np.concatenate([prims.a, prims.b]), axis=0).max() + 2 * max(prims.r0.max(), prims.r1.max())
     cell = span / cells
     values, origin = _grid(prims, cell)
     vertices, triangles = surface_nets(values, origin, cell)
+    vertices, normals = _onto(prims, vertices, cell)
+    vertices, normals, triangles = simplify(vertices, normals, triangles, cell)
+    vertices, normals = _onto(prims, vertices, cell)
+    return vertices, normals, triangles
+
+
+def _onto(prims: Primitives, vertices: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """``vertices`` moved onto the surface (Newton steps along the gradient), and their normals."""
     near = np.sort(np.argsort(distances(prims, vertices), axis=1)[:, :NEAR], axis=1)
-    for _ in range(2):  # onto the surface: a Newton step along the gradient
+    for _ in range(2):
         f, g = sample(prims, vertices, 0.25 * cell, near)
         step = f[:, None] * g / np.maximum(np.einsum("vk,vk->v", g, g), 1e-12)[:, None]
         vertices = vertices - np.clip(step, -cell, cell)
     _, g = sample(prims, vertices, 0.25 * cell, near)
-    normals = g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-12)
-    return vertices, normals, triangles
+    return vertices, g / np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-12)
