@@ -17,7 +17,10 @@ What a CPU rasteriser (Mesa's llvmpipe) charges, which shaped this package:
   depth), so the cached background carries a far-plane depth its whole-frame copy brings along;
 - per triangle and per 4x4 block touched: long thin or tiny triangles (a body's faces, trail
   links) cost several times the pixels they cover; grid lines drawn as quads cost ~25 times a
-  full-tile pass's per pixel, so the grid is a full pass over the floor's rows instead;
+  full-tile pass's per pixel, so the grid is a full pass over the floor's rows instead, and the
+  body's mesh has fewer triangles where it is flat (``body/simplify.py``);
+- a vertex shader run per index of an indexed draw, not per vertex: lines with adjacency cost
+  four runs an edge, so the body's fins take one point an edge and read their vertices;
 - every use of a uniform in a fragment shader, for every pixel (~0.1 ms a 640x480 frame a
   component), and a texel fetch ~2 ns a pixel: what is linear across the screen comes from
   the vertex shader (the grid's floor coordinates, the impostors' rays), a draw's own values
