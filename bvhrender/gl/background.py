@@ -5,11 +5,15 @@ turns or a floor changes (a follow camera only slides along the floor, taking it
 so it never does), and the *background* (the base with its grid lines), redrawn only when a
 camera moves. Each frame then copies back only the rectangle the figure touched last frame or
 touches now: its *footprint* (``bounds.py``: every capsule end projected with its radius and
-its shadow's reach on the floor). When a camera slides along the floor (only the grid moves), the frame takes
-the whole base and its grid lines drawn straight into it, then the background is made the same:
-two whole-frame copies (memory copies, far cheaper than scissored ones on a CPU rasteriser). A
-floor without grid lines (``Stage.grid`` off) looks the same from wherever it slides to, so
-there nothing moves.
+its shadow's reach on the floor). When a camera slides along the floor (only the grid moves),
+the frame takes the whole base and its grid lines drawn straight into it, then the background
+is made the same: two whole-frame copies (memory copies, far cheaper than scissored ones on a
+CPU rasteriser). A floor without grid lines (``Stage.grid`` off) looks the same from wherever
+it slides to, so there nothing moves.
+
+Labels that are the same every frame (names, captions) and clear of every floor are drawn into
+the base when it is made, so they come back with every copy; one is drawn again only where a
+figure comes over it, over the base as it was before its labels (kept for that).
 """
 
 from __future__ import annotations
@@ -191,16 +195,18 @@ class Background:
         """The fixed ``labels`` clear of every floor and of each other drawn into the base just
         made, which is kept without them too (``unlabel`` takes one off under a figure)."""
         self._labels = tuple(lab for lab, _ in labels if lab.fixed)
-        self.ctx.copy_framebuffer(self._bare_fbo, self._base_fbo)
         others = [rect for _, rect in labels]
         kept = [(lab, rect) for lab, rect in labels if lab.fixed
                 and not any(f is not None and intersect(rect, f) for f in self._floor_rects)
                 and sum(intersect(rect, r) is not None for r in others) == 1]
+        self._kept = {id(lab) for lab, _ in kept}
+        if not kept:
+            return
+        self.ctx.copy_framebuffer(self._bare_fbo, self._base_fbo)
         self._base_fbo.use()
         self.ctx.viewport = (0, 0, self.width, self.height)
         for lab, rect in kept:
             self.passes.label(lab, rect)
-        self._kept = {id(lab) for lab, _ in kept}
 
     def unlabel(self, target, rects: tuple[Rect, ...]) -> None:
         """The base without its labels back over ``rects`` of ``target`` (kept labels a figure
