@@ -126,10 +126,13 @@ class Labels:
                 self._text(wrap(caption, room, sc), vp[0] + margin, y, room)
 
     def _text(self, text: str, x: int, y: int, room: int) -> int:
-        """A fixed block of text at (x, y); the y just below it."""
-        mask = text_mask(text, self.scale)
-        self.parts.append(_Part(x, y, mask, None, room, TEXT_COLOR))
-        return y + mask.shape[0]
+        """A fixed block of text at (x, y), a label a line (the renderer redraws a fixed label
+        where a figure comes over it: only the lines it reaches); the y just below it."""
+        sc = self.scale
+        lines = text.split("\n")
+        for i, line in enumerate(lines):
+            self.parts.append(_Part(x, y + i * LINE_HEIGHT * sc, text_mask(line, sc), None, room, TEXT_COLOR))
+        return y + (len(lines) * LINE_HEIGHT - 1) * sc
 
     def at(self, k: int) -> tuple[Label, ...]:
         """The labels of output frame ``k``."""

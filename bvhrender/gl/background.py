@@ -47,6 +47,16 @@ def intersect(a: Rect, b: Rect) -> Rect | None:
     return out if out[0] < out[2] and out[1] < out[3] else None
 
 
+def _overlaps(rects: list[Rect], others: list[Rect]) -> list[bool]:
+    """For each of ``rects``, whether it overlaps any of ``others`` (twenty labels against ten
+    figures a frame in a grid of samples: one NumPy test)."""
+    if not rects or not others:
+        return [False] * len(rects)
+    a, b = np.asarray(rects)[:, None, :], np.asarray(others)[None, :, :]
+    return ((a[..., 0] < b[..., 2]) & (b[..., 0] < a[..., 2]) & (a[..., 1] < b[..., 3])
+            & (b[..., 1] < a[..., 3])).any(axis=1).tolist()
+
+
 def union_all(rects) -> Rect | None:
     """The rectangle around all of ``rects`` (None entries allowed), None for none."""
     out = None
@@ -142,10 +152,10 @@ class Background:
         relabel = len(fixed) != len(self._labels) or any(a is not b for a, b in zip(fixed, self._labels))
         plan = self._cameras(frame, keep, relabel, direct)
         shown, unlabel = [], []
-        for lab, rect in labels:
+        for (lab, rect), hit in zip(labels, _overlaps([r for _, r in labels], figures)):
             if id(lab) not in self._kept:
                 shown.append((lab, rect))
-            elif any(intersect(rect, f) for f in figures):  # kept, but a figure comes over it
+            elif hit:  # kept, but a figure comes over it
                 shown.append((lab, rect))
                 unlabel.append(rect)
         drawn = tuple(figures) + tuple(rect for _, rect in shown)
