@@ -79,6 +79,7 @@ def _discs(p: list[np.ndarray], reach: np.ndarray, used: np.ndarray, camera: Cam
     near = (used & (depth - reach <= camera.near)).any(axis=1)
     far = used & ~near[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):  # points behind the camera are near ones
+        # a sphere off the axis projects to an ellipse up to ~15% longer than its disc
         extent = reach * (abs(proj[1, 1]) * size[1] / 2 * 1.15) / (depth - reach) + _MARGIN
         screen = [(proj[i, i] * p[i] / depth + 1) * (size[i] / 2) for i in (0, 1)]
     lo = np.stack([np.where(far, s - extent, np.inf).min(axis=1, initial=np.inf) for s in screen], axis=1)
