@@ -3,7 +3,7 @@
 1. The array path against the BVH path on the same motion: a real capture, and its FK positions
    as a joint array on the same tree, rendered end to end at 640x480 (target >= 0.9).
 2. A 10-sample grid of 196-frame samples (an MDM results file) at 640x480, end to end against
-   encode-only of the same frames (target >= 0.8).
+   encode-only of the same frames (target >= 0.8), and where its CPU goes (``bench_render``'s table).
 3. ``bvhrender.plot_3d_motion`` against a faithful matplotlib ``plot_3d_motion`` (the research
    code's: Axes3D, a floor plane, one line per chain, FuncAnimation saved through ffmpeg) on the
    same 196-frame HumanML3D-style motion at the same 300x300 size (target >= 10x).
@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bench_render import CAPTURE, FALLBACK, encode_only, end_to_end
+from bench_render import CAPTURE, CPU_HEADER, FALLBACK, cpu_per_frame, encode_only, end_to_end, print_cpu_budget
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests"))
@@ -116,6 +116,9 @@ def main() -> None:
     ratio = statistics.median(a / b for a, b in zip(e2e, enc))
     print(f"2. 10-sample grid of 196-frame samples at 640x480: end to end {statistics.median(e2e):.0f} frames/s, "
           f"encode-only {statistics.median(enc):.0f}; ratio {ratio:.2f} (target >= 0.8)")
+    print(f"   {CPU_HEADER}")
+    print_cpu_budget("grid", cpu_per_frame(len(images), encode_only, images, 640, 480, 20, out),
+                     cpu_per_frame(len(images), end_to_end, results, grid, renderer, out), 0.8)
     renderer.release()
 
     motion = t2m_walk(196)

@@ -9,7 +9,8 @@ skinned ``--style body`` (render-only, end to end, and its ratio to the still ca
 encode-only and, at 640x480, to its own frames'); at 640x480, a follow camera over a floor
 without grid lines (``--no-grid``), two captures ``--layout side`` and ``overlay``, each against
 their own encode-only, and the whole command from process start on a
-3,000-frame capture. Then a faithful minimal matplotlib 3-D animation (skipped when matplotlib
+3,000-frame capture; where a frame's CPU goes, in this process and in ffmpeg, against what each
+target leaves. Then a faithful minimal matplotlib 3-D animation (skipped when matplotlib
 is missing), the time of a 10-frame clip from process start, and peak memory for a
 100,000-frame 60-joint synthetic clip.
 
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -65,6 +67,37 @@ def end_to_end(clip, opts, renderer, out) -> float:
 
     stats = bvhrender.render(clip, out, opts, renderer=renderer)
     return stats.frames / stats.seconds
+
+
+def cpu_per_frame(frames: int, run, *args) -> tuple[float, float, float]:
+    """Milliseconds a frame of this process's CPU (its threads, llvmpipe's included), of its
+    children's (the ffmpeg it waited for) and of wall time, over one ``run(*args)`` of ``frames``."""
+    def now():
+        own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+        return own.ru_utime + own.ru_stime, kids.ru_utime + kids.ru_stime, time.perf_counter()
+
+    before = now()
+    run(*args)
+    return tuple(1000 * (b - a) / frames for a, b in zip(before, now()))
+
+
+def print_cpu_budget(name: str, encode: tuple[float, float, float], e2e: tuple[float, float, float],
+                     target: float) -> None:
+    """One row of where a frame's CPU goes, encode-only against end to end, and what the target
+    leaves: at ``target`` times encode-only's frames/s a frame takes encode-only's wall time /
+    ``target``; with every CPU busy, that many CPU-milliseconds times the CPUs, of which what
+    ffmpeg takes end to end leaves the ``room`` for all this process does."""
+    cpus = os.cpu_count() or 1
+    left = encode[2] / target * cpus - e2e[1]
+    print(f"    {name:10s} {encode[1]:6.2f} {encode[1] / encode[2]:6.2f} | {e2e[0]:6.2f} {e2e[1]:6.2f} {e2e[2]:6.2f}"
+          f" | {left:6.2f}   (target {target})")
+
+
+CPU_HEADER = """CPU a frame in ms, one run each:
+      encode-only: ffmpeg's CPU, and the CPUs it keeps busy;
+      end to end: this process's CPU (drawing, readback, piping), ffmpeg's, and the wall time;
+      room: what this process may use at the target (the target's wall time x the CPUs, less ffmpeg's)
+               ffmpeg   CPUs |   ours ffmpeg   wall |   room"""
 
 
 def long_capture(path: Path, frames: int, out: Path) -> Path:
@@ -260,6 +293,14 @@ def main() -> None:
                 r.setdefault(f"{layout} end-to-end", []).append(end_to_end(pair, lopts, renderer, out))
             r.setdefault("3,000 encode-only", []).append(encode_only(images["long"], w, h, clip.fps, out))
             r.setdefault("3,000 from start", []).append(command_fps(long, w, h, out, LONG_FRAMES))
+    w, h = sizes[0]
+    print(f"\n{w}x{h}: {CPU_HEADER}")
+    cases = [(cam, clip, RenderOptions(width=w, height=h, camera=cam), images[((w, h), cam)], target)
+             for cam, target in (("fit", 0.95), ("follow", 0.9))]
+    cases += [(layout, pair, lopts, images[layout], 0.95) for layout, lopts in layouts.items()]
+    for name, src, opts, frames, target in cases:
+        print_cpu_budget(name, cpu_per_frame(len(frames), encode_only, frames, w, h, clip.fps, out),
+                         cpu_per_frame(len(frames), end_to_end, src, opts, renderer, out), target)
     del images
     print(f"\nframes/s, median of {repeats} interleaved runs (min-max); encode-only: the same frames, "
           "rendered beforehand, as rgb24 through the same x264:")
