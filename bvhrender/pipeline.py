@@ -143,9 +143,9 @@ def render(
                                         "output: render it alone, or all in one with --layout grid")
         jobs = [_Job(target.numbered(c.part or str(i)), [c]) for i, c in enumerate(samples[0])]
     else:
-        if samples and options.columns is None and len(loaded) == 1:
-            options = options.replace(columns=samples[0].columns)
-        jobs = [_Job(target, [c for group in loaded for c in (group if isinstance(group, list) else [group])])]
+        together = loaded[0] if samples and len(loaded) == 1 else [
+            c for group in loaded for c in (group if isinstance(group, list) else [group])]
+        jobs = [_Job(target, together)]
     plans = [_plan(job, options) for job in jobs]  # every output and clip checked before any frame
     total = sum(count for _, _, count in plans)
     r, own = _renderer(renderer, options, device)

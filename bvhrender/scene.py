@@ -28,7 +28,7 @@ from .frame import BodyPose, Frame, Stage, Tile
 from .labels import Labels
 from .motion import Motion
 from .options import MAX_FPS, MIN_FPS, ReadOptions, RenderOptions, build, parse_color
-from .readers import load
+from .readers import Samples, load
 
 CHUNK = 512  # output frames of world positions held at once
 _MAX_BOXES = 4096  # per-frame boxes merged down to this many for framing
@@ -103,6 +103,8 @@ class Scene:
     def __init__(self, clips: Motion | Sequence[Motion], options: RenderOptions | None = None, *,
                  max_fps: float | None = None):
         o = self.options = options or RenderOptions()
+        # a file of samples alone lays out as it was made: a row per repetition
+        self._file_columns = clips.columns if isinstance(clips, Samples) else None
         self.clips = [clips] if isinstance(clips, Motion) else list(clips)
         self._clock(max_fps)
         self.up = self.clips[0].up_axis() if o.up == "auto" else o.up
@@ -308,10 +310,11 @@ class Scene:
         return self._rigs("follow", tiles, survey, camera.EDGE, distances)
 
     def _columns(self, tiles: int) -> int:
-        """Tiles per row: all in one row, or for ``grid`` the asked columns, else about square."""
+        """Tiles per row: all in one row, or for ``grid`` the asked columns, else a lone file of
+        samples' own (``Samples.columns``), else about square."""
         if self.options.layout != "grid":
             return tiles
-        return min(tiles, self.options.columns or math.ceil(math.sqrt(tiles)))
+        return min(tiles, self.options.columns or self._file_columns or math.ceil(math.sqrt(tiles)))
 
     def _rig(self, kind: str, tile: _TileSpec, distance: float | None, survey: _Survey, margin: float) -> camera.Rig:
         o = self.options
@@ -400,13 +403,15 @@ def _where(clip: Motion) -> str:
 
 
 def load_all(clips: ClipLike | Sequence[ClipLike], read: ReadOptions) -> list[Motion]:
-    """Clips as given, paths loaded with ``read`` (a file of several samples gives them all)."""
-    items = list(clips) if isinstance(clips, (list, tuple)) else [clips]
-    out: list[Motion] = []
-    for c in items:
-        found = c if isinstance(c, Motion) else load(c, read)
-        out.extend(found if isinstance(found, list) else [found])
-    return out
+    """Clips as given, paths loaded with ``read``: a file of several samples gives them all, and
+    alone its ``Samples`` (which keep the file's columns for a grid)."""
+    if isinstance(clips, Samples):
+        return clips
+    found = [c if isinstance(c, Motion) else load(c, read)
+             for c in (list(clips) if isinstance(clips, (list, tuple)) else [clips])]
+    if len(found) == 1 and isinstance(found[0], Samples):
+        return found[0]
+    return [m for f in found for m in (f if isinstance(f, list) else [f])]
 
 
 def prepare(clips: ClipLike | Sequence[ClipLike], options: RenderOptions | None = None, *,

@@ -7,6 +7,7 @@ import json
 import pickle
 import tracemalloc
 
+import imageio.v3 as iio
 import numpy as np
 import pytest
 
@@ -125,15 +126,18 @@ def test_results_render_one_output_per_sample_beside_the_named_one(tmp_path):
 
 
 def test_results_in_a_grid_are_rows_of_repetitions(tmp_path):
-    np.save(tmp_path / "results.npy", mdm_results(samples=3, repetitions=2, frames=6))
-    scene = bvhrender.prepare(str(tmp_path / "results.npy"), layout="grid", width=300, height=200,
-                              columns=bvhrender.load(tmp_path / "results.npy").columns)
-    ports = [v.viewport for v in scene.views]
-    assert ports == [(0, 0, 100, 100), (100, 0, 100, 100), (200, 0, 100, 100),
-                     (0, 100, 100, 100), (100, 100, 100, 100), (200, 100, 100, 100)]
-    stats = bvhrender.render(str(tmp_path / "results.npy"), tmp_path / "grid.mp4", layout="grid", width=96,
-                             height=64)
+    """Four samples of two repetitions: 4x2 (not about square, 3x3) through every way in."""
+    path = tmp_path / "results.npy"
+    np.save(path, mdm_results(samples=4, repetitions=2, frames=6))
+    ports = [v.viewport for v in bvhrender.prepare(str(path), layout="grid", width=400, height=200).views]
+    assert ports == [(x, y, 100, 100) for y in (0, 100) for x in (0, 100, 200, 300)]
+    assert [v.viewport for v in bvhrender.prepare(bvhrender.load(path), layout="grid").views] == [
+        v.viewport for v in bvhrender.prepare(str(path), layout="grid").views]
+    image = next(bvhrender.frames(str(path), layout="grid", width=96, height=64))
+    stats = bvhrender.render(str(path), tmp_path / "grid.mp4", layout="grid", width=96, height=64)
     assert stats.outputs == (str(tmp_path / "grid.mp4"),) and len(decode(tmp_path / "grid.mp4")[1]) == 6
+    bvhrender.render(str(path), tmp_path / "first.png", layout="grid", width=96, height=64, start=0)
+    assert (iio.imread(tmp_path / "first.png")[..., :3] == image).all()
 
 
 def test_a_grids_empty_places_are_the_background(tmp_path):
