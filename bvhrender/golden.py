@@ -1,12 +1,13 @@
 """A golden set: one folder of ``frame_00050.png`` images (output frame numbers) and the
 ``options.json`` they were made with::
 
-    {"frames": [0, 50, ...], "positions": "auto", "tolerance": null,
+    {"frames": [0, 50, ...], "tolerance": null, "read": {every ReadOptions field},
      "options": {every RenderOptions field}}
 
 so a later check renders exactly the same way without repeating the options, even once a
 default has changed: a field missing from an older file means the default of its day
-(``FORMER_DEFAULTS``), not today's.
+(``FORMER_DEFAULTS``), not today's. (Files before ``read`` held only its ``positions``, as a key
+of their own.)
 
 A stored file is read as untrusted input: every value is validated, and a bad one is a
 ``StoredError`` naming the file and what is wrong (the check fails that clip alone; ``--update``
@@ -36,7 +37,7 @@ from .timeline import MAX_FRAMES
 
 OPTIONS_FILE = "options.json"
 _FRAME = re.compile(r"frame_(\d+)\.png")
-_KEYS = ("frames", "positions", "tolerance", "options")
+_KEYS = ("frames", "read", "positions", "tolerance", "options")
 # RenderOptions fields whose default changed, with the default they had before: a stored set
 # without the field was made before it existed or changed, so it meant the old default.
 # (A field added later with a default that keeps the old look needs no entry.)
@@ -93,16 +94,20 @@ class Settings:
             names = {f.name for f in dataclasses.fields(record)} & explicit
             return {name: getattr(record, name) for name in names}
 
+        options = taken(given.options)
+        for one, other in (("view", "views"), ("views", "view")):  # either replaces the other
+            if one in options and other not in options:
+                options[other] = None
         return Settings(
-            self.options.replace(**taken(given.options)),
+            self.options.replace(**options),
             self.read.replace(**taken(given.read)),
             given.frames if given.frames is not None else self.frames,
             given.tolerance if "tolerance" in explicit else self.tolerance,
         )
 
     def to_dict(self) -> dict[str, Any]:
-        return {"frames": list(self.frames or ()), "positions": self.read.positions,
-                "tolerance": self.tolerance, "options": self.options.to_dict()}
+        return {"frames": list(self.frames or ()), "tolerance": self.tolerance, "read": self.read.to_dict(),
+                "options": self.options.to_dict()}
 
     @classmethod
     def from_dict(cls, doc: Any) -> Settings:
@@ -113,17 +118,24 @@ class Settings:
         for key in doc:
             if key not in _KEYS:
                 raise OptionError(str(key), f"unknown key (expected {', '.join(_KEYS)})")
-        for key in ("frames", "positions", "options"):
+        for key in ("frames", "read" if "positions" not in doc else "positions", "options"):
             if key not in doc:
                 raise OptionError(key, "missing")
         if not isinstance(doc["frames"], list):
             raise OptionError("frames", f"must be a list of frame numbers, got {doc['frames']!r}")
-        try:
-            stored = doc["options"]
-            options = RenderOptions.from_dict({**FORMER_DEFAULTS, **stored} if isinstance(stored, Mapping) else stored)
-        except OptionError as e:
-            raise OptionError(f"options.{e.field}" if e.field != "options" else "options", e.reason) from None
-        return cls(options, ReadOptions(positions=doc["positions"]), tuple(doc["frames"]), doc.get("tolerance"))
+        stored = doc["options"]
+        options = _from_dict("options", RenderOptions,
+                             {**FORMER_DEFAULTS, **stored} if isinstance(stored, Mapping) else stored)
+        read = _from_dict("read", ReadOptions, doc["read"] if "read" in doc else {"positions": doc["positions"]})
+        return cls(options, read, tuple(doc["frames"]), doc.get("tolerance"))
+
+
+def _from_dict(key: str, kind: type, doc: Any) -> Any:
+    """``kind.from_dict(doc)``, its ``OptionError`` naming the field under ``key`` (``options.width``)."""
+    try:
+        return kind.from_dict(doc)
+    except OptionError as e:
+        raise OptionError(f"{key}.{e.field}" if e.field != "options" else key, e.reason) from None
 
 
 def _frames(frames: Iterable[Any]) -> tuple[int, ...]:

@@ -23,7 +23,8 @@ from .frame import BodyPose, Frame, Tile
 from .gl import Renderer
 from .motion import Motion
 from .options import ReadOptions, RenderOptions, Time, build, parse_color
-from .scene import ClipLike, Scene, load_all
+from .readers import load_one
+from .scene import ClipLike, Scene
 from .sheet import keyframes, png_target
 
 FADES = ("linear", "none")
@@ -57,9 +58,9 @@ def onion(
         if output is not None else None
     if options.camera == "follow":  # one camera for every pose
         options = options.replace(camera="fit")
-    loaded = load_all(clip, read)
-    if len(loaded) != 1:
-        raise OptionError("clip", f"an onion-skin still shows one clip, got {len(loaded)}")
+    if isinstance(clip, (list, tuple)):
+        raise OptionError("clip", f"an onion-skin still shows one clip, got {len(clip)}")
+    loaded = [clip if isinstance(clip, Motion) else load_one(clip, read)]  # of a file of samples: --sample
     probe = Scene(loaded, options.replace(trail=()))
     picks = keyframes(probe.length, probe.fps, count=count if count is not None or frames or every else POSES,
                       frames=frames, every=every)

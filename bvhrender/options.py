@@ -84,10 +84,12 @@ def parse_views(value: str | Any) -> tuple[str, ...]:
     names = value.split(",") if isinstance(value, str) else value
     if not isinstance(names, (list, tuple)) or not all(isinstance(v, str) for v in names):
         raise OptionError("views", f"must be view names separated by commas, got {value!r}")
-    out = tuple(v.strip().lower() for v in names if v.strip())
-    bad = [v for v in out if v not in VIEWS]
-    if not out or bad:
+    out = tuple(v.strip() for v in names)
+    if not out or any(v not in VIEWS for v in out):  # spelt as --view takes them: an empty one is a slip
         raise OptionError("views", f"{value!r}: choose views from {', '.join(VIEWS)}, separated by commas")
+    twice = sorted({v for v in out if out.count(v) > 1})
+    if twice:
+        raise OptionError("views", f"{value!r}: {', '.join(twice)} given twice")
     return out
 
 

@@ -22,7 +22,7 @@ from .errors import OptionError, OutputError
 from .gl import Renderer
 from .motion import Motion
 from .options import ReadOptions, RenderOptions, build
-from .readers import Samples, load
+from .readers import TOGETHER, Samples, load
 from .scene import ClipLike, Scene, load_all
 
 Progress = Callable[[int, int], None]  # progress(frames done, frames in all)
@@ -120,7 +120,7 @@ def render(
     A file of several samples (MDM's results.npy, or the ``Samples`` ``load`` read from one) is
     rendered one output per sample beside ``output`` (``out.mp4`` -> ``out_00.mp4``,
     ``out_01.mp4``, ...; see ``Output.numbered``), or with ``layout="grid"`` into one (a row per
-    repetition, a column per sample).
+    repetition, a column per sample), or with ``layout="overlay"`` into one scene.
 
     Every output is checked before any work; each appears atomically when done, and on any
     error (Ctrl-C included) an existing target is left as it was. ``progress(done, total)`` is
@@ -137,10 +137,10 @@ def render(
         audio.probe(options.audio)
     loaded = [c if isinstance(c, (Motion, Samples)) else load(c, read) for c in _items(clips)]
     samples = [c for c in loaded if isinstance(c, Samples)]
-    if samples and options.layout != "grid":
+    if samples and options.layout not in TOGETHER:
         if len(loaded) > 1:
             raise OptionError("layout", f"{samples[0][0].source} holds {len(samples[0])} samples, rendered one per "
-                                        "output: render it alone, or all in one with --layout grid")
+                                        "output: render it alone, or all in one with --layout grid or overlay")
         jobs = [_Job(target.numbered(c.part or str(i)), [c]) for i, c in enumerate(samples[0])]
     else:
         together = loaded[0] if samples and len(loaded) == 1 else [
@@ -186,6 +186,8 @@ def _plan(job: _Job, options: RenderOptions) -> tuple[Scene, list[int] | None, i
     for clip in job.clips:
         if clip.source != "<string>" and target.overwrites(clip.source):
             raise OutputError(f"output {target.path!r} would overwrite the input {clip.source!r}")
+    if options.audio is not None and target.overwrites(options.audio):
+        raise OutputError(f"output {target.path!r} would overwrite the sound track {os.fspath(options.audio)!r}")
     scene = Scene(job.clips, options, max_fps=GIF_MAX_FPS if target.kind == "gif" else None)
     if target.kind == "png" and not target.sequence and scene.length > 1:
         if options.start is None or options.end is not None:

@@ -29,6 +29,9 @@ _EXPECTED = ("joint positions (frames, joints, 3) or (frames, joints*3), MDM's (
              "HumanML3D/KIT feature vectors (frames, 263 | 251)")
 
 
+TOGETHER = ("grid", "overlay")  # layouts that draw a file's samples into one output, not one each
+
+
 class Samples(list):
     """The clips of a file of generated samples, in its order; ``columns`` samples per
     repetition (MDM stores repetition r of sample i at ``r * columns + i``)."""

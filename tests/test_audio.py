@@ -111,6 +111,17 @@ def test_a_bad_sound_file_is_one_line_before_any_rendering_and_the_target_is_unt
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(["a.mp4"] + (["bad.wav"] if content else []))
 
 
+def test_the_output_may_not_be_the_sound_track(tmp_path, walk, renderer):
+    """A camera video given as the sound of its own render: refused before any work, kept."""
+    video = tmp_path / "take.mp4"
+    bvhrender.render(walk[:5], tmp_path / "v.mp4", SMALL, audio=write_wav(tmp_path / "t.wav", 1.0), renderer=renderer)
+    (tmp_path / "v.mp4").rename(video)
+    before = video.read_bytes()
+    result = run_bvhrender(WALK, "-o", video, "--audio", video, "--size", "160x120")
+    assert_one_line_error(result, "would overwrite the sound track")
+    assert video.read_bytes() == before
+
+
 def test_a_video_only_file_is_not_a_sound_file(tmp_path, walk, renderer):
     bvhrender.render(walk[:5], tmp_path / "v.mp4", SMALL, renderer=renderer)
     with pytest.raises(audio.AudioError, match="has no audio stream"):
@@ -134,6 +145,15 @@ def test_batch_finds_each_captures_track_and_reports_a_missing_one(tmp_path):
     assert records["b.bvh"]["status"] == "rendered"
     assert records["b.bvh"]["warning"].startswith(f"no sound track: none of {sounds / 'deep' / 'b'}{{.wav,")
     assert f"warning: {src / 'deep' / 'b.bvh'}: no sound track" in result.stderr
+
+
+def test_an_audio_offset_with_no_sound_to_place_is_a_usage_error(tmp_path):
+    write_bvh(tmp_path / "in" / "a.bvh", 3)
+    one, batch = (tmp_path / "in" / "a.bvh", "-o", tmp_path / "a.mp4"), ("batch", tmp_path / "in", "-o", tmp_path / "o")
+    for args in (one, batch):
+        assert_one_line_error(run_bvhrender(*args, "--audio-offset", "0.5s"), "--audio-offset", "give --audio",
+                              status=2)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in"]
 
 
 def test_batch_audio_dir_is_for_mp4_and_must_be_a_folder(tmp_path):

@@ -346,10 +346,11 @@ def test_a_samples_file_changed_since_the_plan_fails_before_writing(tmp_path):
 def test_a_samples_file_that_fails_is_one_record_and_in_a_grid_one_output(tmp_path):
     src, out = tmp_path / "in", tmp_path / "out"
     results = samples_dataset(src)
-    grid = rows(src, out, options=TINY.replace(layout="grid"))
-    assert [(r["status"], r["sample"], r["output"]) for r in grid] == \
-        [("rendered", None, str(out / "gen" / "results.mp4"))]
-    assert sorted(tree(out)) == ["gen/results.mp4"]
+    for layout in ("grid", "overlay"):
+        together = rows(src, out / layout, options=TINY.replace(layout=layout))
+        assert [(r["status"], r["sample"], r["output"]) for r in together] == \
+            [("rendered", None, str(out / layout / "gen" / "results.mp4"))]
+    assert sorted(tree(out)) == ["grid/gen/results.mp4", "overlay/gen/results.mp4"]
     data = mdm_results(samples=3, repetitions=1, frames=6)
     np.save(results, {**data, "lengths": np.array([6, 0, 2])})  # a sample of no frames: the file is bad
     (failed,) = rows(src, tmp_path / "out2")

@@ -95,6 +95,18 @@ def test_settings_round_trip_through_the_folder(tmp_path):
     assert golden.read(tmp_path / "nowhere") is None
 
 
+def test_an_older_file_holding_only_positions_is_read_with_default_readings(tmp_path):
+    (tmp_path / golden.OPTIONS_FILE).write_text(json.dumps(older(positions="add")))
+    assert golden.read(tmp_path).read == ReadOptions(positions="add")
+
+
+def test_one_view_given_replaces_several_stored_and_back():
+    stored = Settings(RenderOptions(views="front,side"), frames=(0,))
+    one = stored.merged(Settings(RenderOptions(view="top")), {"view"})
+    assert (one.options.view, one.options.views) == ("top", None)
+    assert one.merged(Settings(RenderOptions(views="front,top")), {"views"}).options.views == ("front", "top")
+
+
 @pytest.mark.parametrize("field, value", [("frames", (-1,)), ("frames", ()), ("frames", (1.5,)),
                                           ("tolerance", 1.5), ("tolerance", "high"), ("tolerance", float("nan"))])
 def test_given_settings_are_validated_naming_the_field(field, value):
@@ -107,11 +119,22 @@ GOOD = Settings(RenderOptions(width=W, height=H), frames=(0, 13)).to_dict()
 
 
 def doc(**changes) -> dict:
-    """A good stored file with ``changes`` (``options_width`` changes an option)."""
+    """A good stored file with ``changes`` (``options_width`` changes an option, ``read_key``
+    a reading option)."""
     out = json.loads(json.dumps(GOOD))
     for key, value in changes.items():
-        (out["options"] if key.startswith("options_") else out)[key.removeprefix("options_")] = value
+        part, _, name = key.partition("_")
+        if part in ("options", "read") and name:
+            out[part][name] = value
+        else:
+            out[key] = value
     return out
+
+
+def older(**changes) -> dict:
+    """A good stored file as written before ``read``: only its ``positions``, as a key of its own."""
+    out = {k: v for k, v in doc(**changes).items() if k != "read"}
+    return {"positions": "auto", **out}
 
 
 BAD_FILES = {
@@ -123,7 +146,11 @@ BAD_FILES = {
     "tolerance over one": (doc(tolerance=2), "tolerance"),
     "width as text": (doc(options_width="160"), "options.width"),
     "unknown option": (doc(options_sytle="bones"), "did you mean 'style'"),
-    "unknown reading": (doc(positions="sideways"), "positions"),
+    "unknown reading": (doc(read_positions="sideways"), "read.positions"),
+    "unknown reading, older file": (older(positions="sideways"), "positions"),
+    "reading as text": (doc(read="auto"), "read: expected a mapping"),
+    "reading of a sample as text": (doc(read_sample="two"), "read.sample"),
+    "reading missing": ({k: v for k, v in GOOD.items() if k != "read"}, "read: missing"),
     "options missing": ({k: v for k, v in GOOD.items() if k != "options"}, "options: missing"),
     "unknown key": (doc(extra=1), "extra: unknown key"),
     "not an object": ([0, 13], "JSON object"),
@@ -206,7 +233,7 @@ def test_update_writes_pngs_and_options(made):
     assert sorted(os.listdir(gdir)) == [
         "frame_00000.png", "frame_00013.png", "frame_00026.png", "frame_00039.png", "options.json"]
     stored = json.loads((gdir / "options.json").read_text())
-    assert (stored["frames"], stored["positions"], stored["tolerance"]) == ([0, 13, 26, 39], "auto", None)
+    assert (stored["frames"], stored["read"]["positions"], stored["tolerance"]) == ([0, 13, 26, 39], "auto", None)
     assert [stored["options"][k] for k in ("background", "width", "height")] == ["#303840", W, H]
     assert iio.imread(gdir / "frame_00013.png").shape == (H, W, 3)
 
@@ -429,3 +456,25 @@ def test_a_stored_set_without_a_floor_field_keeps_the_lowest_rule(tmp_path):
     del stored["options"]["floor"]
     (tmp_path / golden.OPTIONS_FILE).write_text(json.dumps(stored))
     assert golden.read(tmp_path).options.floor == "lowest" != RenderOptions().floor
+
+
+def test_how_an_array_was_read_is_stored_and_read_again_the_same_way(tmp_path):
+    """Reading options (here the sample of a results file and a rig's skeleton) belong to the
+    golden set: a later check without them reads the file as the update did."""
+    from bvhrender.skeletons import PRESETS
+
+    from motion_synth import mdm_results, t2m_walk
+
+    np.save(tmp_path / "results.npy", mdm_results(samples=2, repetitions=1, frames=12))
+    rig = PRESETS["t2m"]
+    (tmp_path / "rig.json").write_text(json.dumps({"names": list(rig.names), "parents": list(rig.parents)}))
+    np.save(tmp_path / "walk.npy", t2m_walk(12))
+    for name, reading in (("results.npy", ("--sample", "1")), ("walk.npy", ("--skeleton", tmp_path / "rig.json"))):
+        folder = tmp_path / f"golden_{name}"
+        result = run_bvhrender("check", tmp_path / name, "--golden", folder, "--update", "--size", "96x72",
+                               "--frames", "0,5", *reading)
+        assert result.returncode == 0, result.stderr
+        stored = json.loads((folder / golden.OPTIONS_FILE).read_text())["read"]
+        assert str(stored[reading[0][2:]]) == str(reading[1])
+        result = run_bvhrender("check", tmp_path / name, "--golden", folder)
+        assert result.returncode == 0, result.stdout + result.stderr

@@ -54,3 +54,15 @@ def test_onion_command(tmp_path):
 def test_onion_refuses_a_bad_fade_before_any_work(walk):
     with pytest.raises(bvhrender.OptionError, match="fade"):
         bvhrender.onion(walk, fade="exponential")
+
+
+def test_of_a_file_of_samples_onion_takes_the_one_sample_chosen(tmp_path):
+    from motion_synth import mdm_results
+
+    np.save(tmp_path / "results.npy", mdm_results(samples=2, repetitions=1, frames=12))
+    assert_one_line_error(run_bvhrender("onion", tmp_path / "results.npy", "-o", tmp_path / "o.png"),
+                          "results.npy", "2 samples", "--sample")
+    done = run_bvhrender("onion", tmp_path / "results.npy", "-o", tmp_path / "o.png", "--sample", "1",
+                         "--size", "96x72")
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.png", "results.npy"]

@@ -127,8 +127,10 @@ def test_several_clips_and_views_make_a_row_per_clip_and_a_column_per_view():
 def test_view_and_views_together_are_a_usage_error(tmp_path):
     result = run_bvhrender(WALK, "-o", tmp_path / "a.mp4", "--view", "side", "--views", "front,top")
     assert_one_line_error(result, "--views", "not both", status=2)
-    assert_one_line_error(run_bvhrender(WALK, "-o", tmp_path / "a.mp4", "--views", "front,bottom"),
-                          "--views", "bottom", status=2)
+    for views, fragment in (("front,bottom", "bottom"), ("front,", "choose views"), ("front,,side", "choose views"),
+                            ("FRONT,side", "choose views"), ("front,side,front", "front given twice")):
+        assert_one_line_error(run_bvhrender(WALK, "-o", tmp_path / "a.mp4", "--views", views),
+                              "--views", fragment, status=2)
     assert not any(tmp_path.iterdir())
 
 
@@ -143,6 +145,11 @@ def test_sheet_and_check_take_views(cli, tmp_path):
     assert result.exit_code == 0, result.output
     assert json.loads((tmp_path / "g" / "options.json").read_text())["options"]["views"] == ["front", "top"]
     assert cli("check", WALK, "--golden", tmp_path / "g", "--frames", "0").exit_code == 0
+    for switch in (("--view", "side"), ("--views", "front,side")):  # either replaces the stored other
+        result = cli("check", WALK, "--golden", tmp_path / "g", "--update", *switch)
+        assert result.exit_code == 0, result.output
+    stored = json.loads((tmp_path / "g" / "options.json").read_text())["options"]
+    assert (stored["view"], stored["views"]) == (None, ["front", "side"])
 
 
 def drifting(clip: Clip, sink: float, share: float = 0.15) -> Clip:

@@ -24,6 +24,7 @@ from .. import audio, dataset, files
 from ..encode import KINDS, check_frame_size
 from ..errors import OptionError
 from ..options import ReadOptions, RenderOptions, build
+from ..readers import TOGETHER
 from . import plan
 from .plan import Job
 from .pool import Pool, stoppable
@@ -170,7 +171,7 @@ def run(
     A file of several samples (MDM's results.npy) is rendered as ``render`` renders it, an
     output per sample (``a/r.mp4`` -> ``a/r_00.mp4``, ...), each with a record, a poster and a
     card of its own, and skipped only when every one is up to date; its failure is one record.
-    With ``layout="grid"`` it is one output, one record.
+    With ``layout="grid"`` or ``"overlay"`` it is one output, one record.
 
     ``on_plan(n)`` once the plan is made: n files are to come, their records through
     ``on_record(record)`` as each file fails or is rendered (files skipped by ``skip_existing``
@@ -184,7 +185,7 @@ def run(
     if targets_dir is not None and not os.path.isdir(targets_dir):
         raise OptionError("targets_dir", f"{os.fspath(targets_dir)!r} is not a folder")
     the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, posters=gallery, targets_dir=targets_dir,
-                         read=None if options.layout == "grid" else read)
+                         read=None if options.layout in TOGETHER else read)
     if report is not None and (replaced := the_plan.replaces(report)) is not None:
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
     if gallery:

@@ -176,7 +176,7 @@ def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, patter
     job with a poster beside its output when ``posters`` and its targets from ``targets_dir``
     (``a/b.bvh``: ``a/b.npy`` there, if it exists). With ``read``, a file of several samples
     (``readers.count_samples``, which reads each NumPy file's header, or a pickle whole) is a job
-    of an output per sample, each checked as a file's own output is; without (``--layout grid``),
+    of an output per sample, each checked as a file's own output is; without (``--layout grid`` or ``overlay``),
     every file is one output. Reads only: nothing is written or removed."""
     relatives = _captures(in_dir, out_dir, pattern)
     inputs, outputs = _Places(), _Places()

@@ -26,7 +26,7 @@ from ..info import describe
 from ..motion import Motion
 from ..options import ReadOptions, RenderOptions
 from ..pipeline import Written, render
-from ..readers import Samples, load
+from ..readers import TOGETHER, Samples, load
 from .plan import Job
 from .report import RENDERED, SKIPPED, Record, details, failure
 
@@ -98,7 +98,7 @@ def _render(job: Job, options: RenderOptions, read: ReadOptions, renderer: Rende
 def _check_parts(job: Job, loaded: Motion | Samples, options: RenderOptions) -> None:
     """``InputError`` when the file no longer holds the samples the run planned outputs for (it
     was replaced meanwhile): other names were checked than it would write."""
-    parts = tuple(c.part for c in loaded) if isinstance(loaded, Samples) and options.layout != "grid" else ()
+    parts = tuple(c.part for c in loaded) if isinstance(loaded, Samples) and options.layout not in TOGETHER else ()
     if parts != job.parts:
         raise InputError(f"holds {_held(parts)} now but held {_held(job.parts)} when the run began (it changed "
                          "meanwhile): run again", job.input)

@@ -12,7 +12,7 @@ import click
 
 from ..options import ReadOptions, RenderOptions
 from . import cli, params
-from .common import OFFSET, PICTURE, QUIET, READ, SOUND, VIDEO, explicit_fields, shared
+from .common import OFFSET, PICTURE, QUIET, READ, SOUND, VIDEO, explicit_fields, placed_sound, shared
 
 
 def _progress(quiet: bool, unit: str = "frames", label: str = ""):
@@ -41,6 +41,7 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
     with --layout grid)."""
     from ..pipeline import render
 
+    placed_sound(options.audio, "--audio")
     started = time.perf_counter()
     bar, update = _progress(quiet, label=os.path.basename(output))
     try:
@@ -111,6 +112,7 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
     from .. import batch
     from ..progress import Bar
 
+    placed_sound(audio_dir, "--audio-dir")
     bar = Bar(0, "files", enabled=not quiet)
 
     def planned(total: int) -> None:

@@ -174,6 +174,13 @@ def shared(*groups: list[Spec], device: bool = True, device_all: bool = False, q
     return decorate
 
 
+def placed_sound(sound: object, needed: str) -> None:
+    """A usage error for ``--audio-offset`` given with no sound to place (``needed``: the flag
+    that gives one), which would otherwise be quietly ignored."""
+    if sound is None and "audio_offset" in explicit_fields(click.get_current_context()):
+        raise click.BadParameter(f"places a sound track; give {needed} too", param_hint="'--audio-offset'")
+
+
 def explicit_fields(ctx: click.Context) -> set[str]:
     """The option fields given on the command line rather than by default (``--size`` is width
     and height)."""
