@@ -32,6 +32,19 @@ def fit(text: str, width: int, scale: int, keep: int = 0) -> str:
     return text[: room - 3] + "..." if room > 3 else text[:room]
 
 
+def tile_name(name: str, view: str | None, width: int, scale: int, keep: int = 0) -> str:
+    """A tile's label, its clip's name and view (``walk: side``) at most ``width`` pixels wide
+    with room for ``keep`` more characters: the name is shortened first, and left out when less
+    than three of its letters would show, the view alone shortened last."""
+    if not view:
+        return fit(name, width, scale, keep)
+    suffix = f": {view}"
+    room = (width // scale + 1) // ADVANCE - keep - len(suffix)
+    if len(name) <= room or room >= 6:  # three letters and "..."
+        return fit(name, width, scale, keep + len(suffix)) + suffix
+    return fit(view, width, scale, keep)
+
+
 def wrap(text: str, width: int, scale: int, lines: int = MAX_CAPTION_LINES) -> str:
     """``text`` broken into lines at most ``width`` pixels wide (at words where it can, inside a
     word too long for a line), at most ``lines`` of them, the last shortened with "..."."""
@@ -115,9 +128,8 @@ class Labels:
             room = vp[2] - 2 * margin
             y = max(vp[1] + 5 * sc, top if vp[1] == 0 else 0)
             if named:
-                suffix = f": {view}" if view else ""
-                keep = len(suffix) + (len("  " + stamp(clocks[i], length - 1)) if stamped else 0)  # the widest stamp
-                name = fit(names[i], room, sc, keep) + suffix
+                keep = len("  " + stamp(clocks[i], length - 1)) if stamped else 0  # the widest stamp
+                name = tile_name(names[i], view, room, sc, keep)
                 mask = text_mask(name + ("  " if stamped else ""), sc) if name else None
                 self.parts.append(_Part(vp[0] + margin, y, mask, clocks[i] if stamped else None, room, TEXT_COLOR))
                 y += LINE_HEIGHT * sc

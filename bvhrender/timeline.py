@@ -60,9 +60,10 @@ def select(num_frames: int, frame_time: float, start: Time | None = None, end: T
     capture (``name``, as the message calls it) or an output too long to render."""
     first = 0 if start is None else start.first_frame(frame_time)
     stop = num_frames if end is None else min(end.first_frame(frame_time), num_frames)
-    length = f"{num_frames} frame{'s' if num_frames != 1 else ''}, {num_frames * frame_time:.3f} s"
-    if first >= num_frames:
-        raise OptionError("start", f"{start} is past the end of {name} ({length})")
+    if first >= num_frames:  # the last frame's time, not the clip's length, is the latest start
+        frames = f"{num_frames} frame{'s' if num_frames != 1 else ''}"
+        raise OptionError("start", f"{start} is past the end of {name} ({frames}; the last, frame {num_frames - 1}, "
+                                   f"at {(num_frames - 1) * frame_time:.3f} s)")
     if stop <= first:
         raise OptionError("end", f"{end} is not after start {start if start is not None else 0}")
     count = stop - first

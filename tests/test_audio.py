@@ -2,6 +2,7 @@
 bad sound files fail before any rendering and leave the target alone."""
 
 import json
+import os
 import subprocess
 import wave
 from pathlib import Path
@@ -145,6 +146,21 @@ def test_batch_finds_each_captures_track_and_reports_a_missing_one(tmp_path):
     assert records["b.bvh"]["status"] == "rendered"
     assert records["b.bvh"]["warning"].startswith(f"no sound track: none of {sounds / 'deep' / 'b'}{{.wav,")
     assert f"warning: {src / 'deep' / 'b.bvh'}: no sound track" in result.stderr
+
+
+def test_batch_skip_existing_renders_again_for_a_replaced_track(tmp_path):
+    src, sounds, out = tmp_path / "in", tmp_path / "sounds", tmp_path / "out"
+    write_bvh(src / "a.bvh", 8)
+    sounds.mkdir()
+    write_wav(sounds / "a.wav", 1.0)
+    args = ("batch", src, "-o", out, "--size", "96x72", "--audio-dir", sounds, "--jobs", "1", "--skip-existing")
+    assert run_bvhrender(*args).returncode == 0
+    assert "up to date" in run_bvhrender(*args).stderr
+    later = (out / "a.mp4").stat().st_mtime_ns + 10**9
+    os.utime(write_wav(sounds / "a.wav", 2.0), ns=(later, later))  # a new track, after the render
+    result = run_bvhrender(*args)
+    assert result.returncode == 0 and "up to date" not in result.stderr, result.stderr
+    assert (out / "a.mp4").stat().st_mtime_ns > later - 10**9
 
 
 def test_an_audio_offset_with_no_sound_to_place_is_a_usage_error(tmp_path):

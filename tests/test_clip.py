@@ -50,6 +50,7 @@ def test_start_past_the_end_is_a_clear_error(start):
     with pytest.raises(OptionError, match="past the end") as info:
         bvhrender.loads(SPIN).select(start)
     assert info.value.field == "start"
+    assert "(3 frames; the last, frame 2, at 1.000 s)" in str(info.value)  # the latest start there is
 
 
 @pytest.mark.parametrize("start", ["soon", "-1", float("nan"), "infs", True, [3]])

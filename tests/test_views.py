@@ -234,3 +234,20 @@ def test_clips_in_one_unit_are_not_rescaled_and_distances_are_the_first_clips():
     assert float(np.linalg.norm(a.views[0].rig.base.eye - a.views[0].rig.base.target)) == pytest.approx(8.0)
     b = Scene([metres, walk], SMALL.replace(layout="overlay", floor=0.5, distance=8.0))
     assert b.views[0].stage.ground - a.views[0].stage.ground == pytest.approx(0.5)  # half a metre
+
+
+def test_a_narrow_tiles_label_drops_the_clip_name_before_cutting_the_view():
+    from bvhrender.font import ADVANCE
+    from bvhrender.labels import tile_name
+
+    def width(chars: int) -> int:
+        return chars * ADVANCE - 1
+
+    assert tile_name("walk01", "side", width(40), 1) == "walk01: side"
+    assert tile_name("walk01_sci_e007", "side", width(15), 1) == "walk01...: side"
+    assert tile_name("walk01_sci_e007", "side", width(10), 1) == "side"
+    assert tile_name("walk01_sci_e007", "three-quarter", width(8), 1) == "three..."
+    assert tile_name("walk01_sci_e007", None, width(8), 1) == "walk0..."
+    for chars in range(1, 30):  # never a bare ": view", never wider than the tile
+        label = tile_name("bvhtoolbox_walk", "three-quarter", width(chars), 1, keep=2)
+        assert not label.startswith(":") and len(label) <= max(chars - 2, 0)

@@ -192,13 +192,13 @@ def run(
         _check_page(the_plan, Path(out_dir, PAGE))
     kept = read_kept(out_dir) if gallery and os.path.isdir(out_dir) else {}  # a bad one fails now, not at the end
 
-    todo, records = plan.settle(the_plan.jobs, skip_existing)
+    due, missing = _with_sound(the_plan.jobs, in_dir, audio_dir) if audio_dir is not None else (the_plan.jobs, {})
+    todo, records = plan.settle(due, skip_existing)  # a track newer than its render renders again
     records = [r.carried(kept[key_of(r)]) if key_of(r) in kept else r for r in records]
     if gallery:  # a file skipped with no details known (rendered without --gallery): described, not rendered
         unknown = {r.input for r in records if r.joints is None or r.poster is None}
         todo += [dataclasses.replace(job, describes=True) for job in the_plan.jobs if job.input in unknown]
         records = [r for r in records if r.input not in unknown]
-    todo, missing = _with_sound(todo, in_dir, audio_dir) if audio_dir is not None else (todo, {})
     todo, refused, made = plan.make_folders(todo, out_dir) if todo else ([], [], [])
     failed = the_plan.failed + refused
     records += failed

@@ -72,9 +72,10 @@ class Job:
 
     def up_to_date(self) -> bool:
         """Whether every output (a sequence's first frame: sets are swapped in whole) is strictly
-        newer than the input, so an edited capture renders again (a file of samples as a whole)."""
+        newer than the input and its sound track, so an edited capture or a replaced track
+        renders again (a file of samples as a whole)."""
         try:
-            since = os.stat(self.input).st_mtime_ns
+            since = max(os.stat(path).st_mtime_ns for path in (self.input, self.audio) if path is not None)
             return all(Path(_done(output)).stat().st_mtime_ns > since for output in self.outputs)
         except OSError:
             return False

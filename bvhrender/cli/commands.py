@@ -91,7 +91,8 @@ def info_command(clip: str, read: ReadOptions, as_json: bool, with_contacts: boo
               help="Worker processes, each with its own GL context [default: the CPUs this process may use].")
 @click.option("--shard", type=params.SHARD, default=None,
               help="Render only shard K of N (K from 0 to N-1), chosen by a hash of each relative path.")
-@click.option("--skip-existing", is_flag=True, help="Skip files whose output exists and is newer than the BVH.")
+@click.option("--skip-existing", is_flag=True,
+              help="Skip files whose output exists and is newer than the file (and its sound track).")
 @click.option("--report", type=click.Path(dir_okay=False), default=None, help="Write one JSON record per file here.")
 @click.option("--gallery", is_flag=True,
               help="Also a poster per clip, the run's report in OUT_DIR/.bvhrender/ and the page OUT_DIR/index.html.")
