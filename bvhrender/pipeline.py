@@ -193,7 +193,7 @@ def _plan(job: _Job, options: RenderOptions) -> tuple[Scene, list[int] | None, i
         if options.start is None or options.end is not None:
             stem = os.path.splitext(target.path)[0]
             raise OutputError(f"{target.path!r} is one image but the render has {scene.length} frames: use a "
-                              f"pattern such as {stem}_%05d.png, or choose the frame with start alone")
+                              f"pattern such as {stem}_%05d.png, or choose one frame with start (--start) and no end")
         return scene, [0], 1
     return scene, None, scene.length
 
