@@ -25,6 +25,7 @@ MARGIN = 0.88  # share of the half-frame the subject may fill
 MIN_FILL = 1 / 3  # --camera auto: below this share of the frame's height the fitted view follows instead
 FOLLOW_FILL = 2 / 3  # ...and the follow camera keeps the figure about this tall
 EDGE = 0.96  # the share of the half-frame auto's follow camera lets the figure reach
+LAG = 0.5  # the farthest, in figure sizes, a follow camera's track strays from the root's path
 
 
 @dataclass(frozen=True, eq=False)
@@ -249,13 +250,43 @@ def smooth_track(root: np.ndarray, up_axis: str, window: int) -> np.ndarray:
     steps and foot sway are averaged out so the camera glides. The ends are padded by the path
     mirrored through its end points, so a figure walking on at the start or the end is not left
     behind (holding the end pose would lag by a quarter window). The up component is zeroed: the
-    camera keeps its height, only the ground scrolls.
+    camera keeps its height, only the ground scrolls. A window of 1 is the path itself.
     """
     up = UP[up_axis]
-    path = root - np.outer(root @ up, up)
-    half = max(1, window // 2)
-    for _ in range(2):
-        padded = np.pad(path, ((half, half), (0, 0)), mode="reflect", reflect_type="odd")
-        csum = np.cumsum(np.concatenate([np.zeros((1, 3)), padded]), axis=0)
-        path = (csum[2 * half + 1 :] - csum[: -2 * half - 1]) / (2 * half + 1)
-    return path
+    return _triangle(root - np.outer(root @ up, up), window // 2, mode="reflect", reflect_type="odd")
+
+
+def follow_track(root: np.ndarray, up_axis: str, window: int, reach: float) -> np.ndarray:
+    """The path (F, 3) a follow camera rides: ``smooth_track`` over ``window`` frames wherever
+    that stays within ``reach`` of the root's ground path, over shorter ones where the root moves
+    too fast or turns too sharply for it.
+
+    The windows halve down to the path itself. Each frame takes the longest that is within reach
+    there and all shorter ones too, the least of those over the ``window`` frames around it, eased
+    by a triangle filter of that width: the camera blends from one window's path to the next
+    instead of jumping, and since both are within reach at that frame, so is the blend. A clip
+    whose root stays within reach of its ``window`` path rides that path exactly.
+    """
+    windows = [window]
+    while windows[-1] // 2 >= 3:
+        windows.append(windows[-1] // 2)
+    paths = np.stack([smooth_track(root, up_axis, w) for w in [1, *reversed(windows)]])  # the root's own first
+    near = np.linalg.norm(paths - paths[0], axis=2) <= reach
+    longest = np.cumprod(near, axis=0).sum(axis=0) - 1.0  # (F,) the index of that frame's path
+    half = window // 4  # the triangle's half-width: it spans 4 half + 1 frames
+    around = np.lib.stride_tricks.sliding_window_view(np.pad(longest, 2 * half, mode="edge"), 4 * half + 1)
+    pick = _triangle(around.min(axis=1)[:, None], half, mode="edge")[:, 0]
+    lo = np.floor(pick).astype(int)
+    hi = np.minimum(lo + 1, len(paths) - 1)
+    share, frames = (pick - lo)[:, None], np.arange(len(root))
+    return (1 - share) * paths[lo, frames] + share * paths[hi, frames]
+
+
+def _triangle(values: np.ndarray, half: int, **pad) -> np.ndarray:
+    """(F, K) ``values`` averaged twice over 2 ``half`` + 1 frames, the ends padded by ``np.pad``'s
+    ``pad``; ``half`` 0 leaves them as they are."""
+    for _ in range(2 if half else 0):
+        padded = np.pad(values, ((half, half), (0, 0)), **pad)
+        csum = np.cumsum(np.concatenate([np.zeros((1, values.shape[1])), padded]), axis=0)
+        values = (csum[2 * half + 1 :] - csum[: -2 * half - 1]) / (2 * half + 1)
+    return values

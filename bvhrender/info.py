@@ -10,6 +10,7 @@ import numpy as np
 from .clip import Clip
 from .joints import JointClip
 from .motion import Motion
+from .options import RenderOptions
 
 # Figure heights that a standing person has in each unit; the first match names the guess.
 _UNIT_GUESSES = (
@@ -63,19 +64,21 @@ def describe(clip: Motion) -> dict[str, Any]:
     return out
 
 
-def camera_choice(clip: Motion) -> dict[str, Any]:
-    """The camera a default render of ``clip`` takes (``--camera auto`` decides) and why, as
-    ``describe``'s dict takes them (the command adds them: a render's survey costs a pass over
-    the frames, which ``batch`` has made already)."""
+def camera_choice(clip: Motion, options: RenderOptions | None = None) -> dict[str, Any]:
+    """The camera a render of ``clip`` with ``options`` (default: the defaults) takes and why,
+    with the frame size it was judged at (``--camera auto`` depends on it), as ``describe``'s
+    dict takes them (the command adds them: a render's survey costs a pass over the frames,
+    which ``batch`` has made already)."""
     from .errors import BVHRenderError
     from .scene import Scene
 
     try:
-        scene = Scene(clip)
+        scene = Scene(clip, options)
     except BVHRenderError:  # nothing to render (no frames): no camera either
-        return {"camera": None, "camera_note": None}
+        return {"camera": None, "camera_note": None, "camera_size": None}
     return {"camera": scene.camera_mode,
-            "camera_note": next((n for n in scene.notes if n.startswith("camera:")), None)}
+            "camera_note": next((n for n in scene.notes if n.startswith("camera:")), None),
+            "camera_size": [scene.options.width, scene.options.height]}
 
 
 def format_text(summary: dict[str, Any]) -> str:
@@ -102,7 +105,8 @@ def format_text(summary: dict[str, Any]) -> str:
         f"{summary['units_guess']}, if it is a person)",
     ]
     if summary.get("camera_note"):
-        lines.append(f"render:      {summary['camera_note']}")
+        width, height = summary["camera_size"]
+        lines.append(f"render:      at {width}x{height}, {summary['camera_note']}")
     readings = summary["position_readings"]
     if readings:
         by_reading = Counter(readings.values())

@@ -265,8 +265,8 @@ class Scene:
         self.camera_mode = "fit" if o.camera == "auto" else o.camera
         rigs = self._rigs(self.camera_mode, tiles, survey)
         if o.camera == "auto":
-            fill = min(float(camera.screen_heights(r.base, boxes[i]).min())
-                       for r, t in zip(rigs, tiles) for i in t.group)
+            fill = min(float(camera.screen_heights(rigs[k].base, boxes[i]).min())
+                       for k in _judged(tiles, o.elevation) for i in tiles[k].group)
             if fill < camera.MIN_FILL:
                 self.camera_mode = "follow"
                 rigs = self._auto_follow(tiles, survey)
@@ -297,14 +297,16 @@ class Scene:
 
     def _auto_follow(self, tiles: list[_TileSpec], survey: _Survey) -> list[camera.Rig]:
         """Follow rigs for ``--camera auto``: as close as keeps every frame inside, then moved
-        back until the figure's typical (median) height is ``camera.FOLLOW_FILL`` of the frame."""
+        back until the figure's typical (median) height is ``camera.FOLLOW_FILL`` of the frame
+        in the tiles it is judged in (``_judged``)."""
         rigs = self._rigs("follow", tiles, survey, camera.EDGE)
         if self.options.distance is not None:
             return rigs
+        judged = _judged(tiles, self.options.elevation)
         distances = []
-        for rig, t in zip(rigs, tiles):
+        for k, (rig, t) in enumerate(zip(rigs, tiles)):
             typical = max(float(np.median(camera.screen_heights(rig.base, b, rig.track[: len(b)])))
-                          for b in (survey.boxes[i] for i in t.group))
+                          for b in (survey.boxes[i] for i in t.group)) if k in judged else 0.0
             near = float(np.linalg.norm(rig.base.eye - rig.base.target))
             distances.append(near * max(1.0, typical / camera.FOLLOW_FILL))
         return self._rigs("follow", tiles, survey, camera.EDGE, distances)
@@ -321,7 +323,9 @@ class Scene:
         held = [self._held(survey.boxes[i]) for i in tile.group]
         track = None
         if kind == "follow":
-            track = camera.smooth_track(self._held(survey.roots[tile.group[0]]), self.up, max(3, round(self.fps)))
+            first = tile.group[0]
+            track = camera.follow_track(self._held(survey.roots[first]), self.up, max(3, round(self.fps)),
+                                        camera.LAG * survey.sizes[first])
             held = [b - track[:, None, :] for b in held]
         pad = max(self.figures[i].max_radius for i in tile.group)  # this tile's figures, in their units
         merged = np.concatenate([_merged(b) for b in held]) + np.array([[-pad], [pad]])
@@ -388,6 +392,13 @@ def _grid(tiles: int, width: int, height: int, columns: int) -> list[tuple[int, 
     ys = [r * height // rows for r in range(rows + 1)]
     return [(xs[k % columns], ys[k // columns], xs[k % columns + 1] - xs[k % columns],
              ys[k // columns + 1] - ys[k // columns]) for k in range(tiles)]
+
+
+def _judged(tiles: list[_TileSpec], elevation: float | None) -> list[int]:
+    """The tiles ``--camera auto`` judges the figure's height in: those where it stands up the
+    picture, not a ``top`` view looking straight down (its box's height on screen is the
+    footprint's); all of them where every tile looks down."""
+    return [k for k, t in enumerate(tiles) if t.angle != "top" or elevation is not None] or list(range(len(tiles)))
 
 
 def _check_distance(distance: float | None, size: float) -> None:

@@ -83,3 +83,24 @@ def test_projection_puts_the_pictures_top_in_row_0():
     assert above[1] < 60 < below[1]
     shifted = cam.shifted(np.array([1.0, 0, 0]))  # a follow camera moves eye and target together
     np.testing.assert_allclose(shifted.project(cam.target + [1.0, 0, 0], 160, 120), cam.project(cam.target, 160, 120))
+
+
+def test_follow_track_keeps_a_fast_root_within_reach_and_glides():
+    fps, reach = 60, 0.5  # in figure sizes
+    t = np.arange(900) / fps
+    # a figure 1 size across walking at 1 size/s, then at 30 (a take stretched across a room),
+    # surging with each step and swaying: a 1 s window strays far from such a path
+    speed = 1 + 29 * np.clip(t - 6, 0, 1)
+    x = np.cumsum(speed * (1 + 0.5 * np.sin(4 * np.pi * t))) / fps
+    root = np.stack([x, 0.9 + 0.03 * np.sin(4 * np.pi * t), 0.05 * np.sin(2 * np.pi * t)], axis=1)
+    ground = root * [1, 0, 1]
+    smooth = camera.smooth_track(root, "y", fps)
+    assert np.linalg.norm(smooth - ground, axis=1).max() > 2 * reach
+    track = camera.follow_track(root, "y", fps, reach)
+    assert np.abs(track[:, 1]).max() == 0
+    assert np.linalg.norm(track - ground, axis=1).max() <= reach
+    np.testing.assert_array_equal(track[: 4 * fps], smooth[: 4 * fps])  # slow: the 1 s glide, exactly
+    # no jolts of its own: its velocity changes from frame to frame by no more than the root's
+    # (moving from one window to another included: a switch would jump by the windows' difference)
+    jolt = lambda path: np.linalg.norm(np.diff(path, 2, axis=0), axis=1).max()  # noqa: E731
+    assert jolt(track) < jolt(ground)

@@ -48,9 +48,21 @@ def heights(scene: Scene) -> np.ndarray:
     return np.array(out)
 
 
+def jolt(scene: Scene, path: np.ndarray) -> float:
+    """The most a ground ``path`` (F, 3)'s velocity across the first tile's picture changes from
+    one frame to the next (a follow camera's track slides the ground across it at one distance)."""
+    return float(np.abs(np.diff(path @ scene.views[0].rig.base.view()[:2, :3].T, 2, axis=0)).max())
+
+
 @needs_corpus
-def test_auto_follows_a_wandering_walk_keeping_it_a_third_of_the_frame_tall(renderer):
-    clip = stretched(bvhrender.load(CORPUS_WALK), 6.0)
+@pytest.mark.parametrize("name, factor", [
+    ("cmu_daz_02_02_walk", 6.0),
+    # fast roots: a 1 s track strays so far from them that keeping every frame's offset in view
+    # once pushed the camera back until the figure was under a third of the frame tall throughout
+    ("pymo_emotional_walk_120fps_xyz", 20.0), ("pymo_emotional_walk_120fps_xyz", 40.0),
+    ("cmu_10_01_biovision19j_30fps", 20.0), ("cmu_10_01_biovision19j_30fps", 40.0)])
+def test_auto_follows_a_wandering_walk_keeping_it_a_third_of_the_frame_tall(name, factor, renderer):
+    clip = stretched(bvhrender.load(SHARED_BVH / f"{name}.bvh"), factor)
     fitted = Scene(clip, SMALL.replace(camera="fit"))
     assert heights(fitted).min() < camera.MIN_FILL  # the old default: a speck at times
     scene = Scene(clip, SMALL)
@@ -58,6 +70,10 @@ def test_auto_follows_a_wandering_walk_keeping_it_a_third_of_the_frame_tall(rend
     tall = heights(scene)
     assert tall.min() >= camera.MIN_FILL
     assert 0.5 < np.median(tall) < 0.8  # about two thirds
+    # and it glides: the ground's velocity on screen changes from frame to frame by under half what
+    # a camera locked on the root would see
+    root = scene.positions(0, np.arange(scene.length))[:, int(clip.skeleton.roots[0])]
+    assert jolt(scene, scene.views[0].rig.track) < 0.5 * jolt(scene, root - np.outer(root @ scene.upv, scene.upv))
     # and in the pixels: the figure (drawn red on black) spans a third of the rows
     for k in (0, scene.length // 2, scene.length - 1):
         renderer.draw(Scene(clip, SMALL.replace(color="red", background="black")).frame(k))
@@ -78,9 +94,28 @@ def test_the_summary_line_and_info_say_which_camera_auto_chose(cli, tmp_path):
     assert result.exit_code == 0, result.output
     assert re.search(r": 9 frames in [\d.]+ s; camera: fit \(auto: in the fitted view the figure stays \d+% of the "
                      r"frame's height\)$", result.stderr.strip()), result.stderr
-    info = cli("info", WALK)
-    assert "render:      camera: fit (auto: " in info.stdout
-    assert json.loads(cli("info", WALK, "--json").stdout)["camera"] == "fit"
+    # info says the frame size it judged at, which decides: this walk is under a third of a square frame's height
+    assert "render:      at 1280x720, camera: fit (auto: " in cli("info", WALK).stdout
+    assert "render:      at 160x160, camera: follow (auto: " in cli("info", WALK, "--size", "160x160").stdout
+    summary = json.loads(cli("info", WALK, "--json", "--size", "160x160").stdout)
+    assert (summary["camera"], summary["camera_size"]) == ("follow", [160, 160])
+    assert_one_line_error(run_bvhrender("info", WALK, "--size", "8x8"), "--size", status=2)
+
+
+def test_auto_judges_by_the_views_where_height_is_up_the_picture():
+    still = stretched(bvhrender.load(WALK), 0.0)  # stepping on the spot
+    options = SMALL.replace(width=480, height=160)
+    upright = Scene(still, options.replace(views=("front", "side")))
+    assert upright.camera_mode == "fit"
+    # from above the box's height on screen is the footprint's, a fraction of the figure's
+    scene = Scene(still, options.replace(views=("front", "side", "top")))
+    assert scene.camera_mode == "fit" and scene.notes == upright.notes
+    assert Scene(still, options.replace(view="top")).camera_mode == "fit"  # seen only from above: the footprint
+    walk = Scene(bvhrender.load(WALK), SMALL.replace(width=480, views=("front", "side", "top")))
+    pos = walk.positions(0, np.arange(walk.length))
+    boxes = np.stack([pos.min(axis=1), pos.max(axis=1)], axis=1)
+    typical = [float(np.median(camera.screen_heights(v.rig.base, boxes, v.rig.track))) for v in walk.views]
+    assert walk.camera_mode == "follow" and all(0.5 < t < 0.8 for t in typical[:2])  # about two thirds upright
 
 
 def rest_pose(clip: Clip) -> Clip:

@@ -10,9 +10,10 @@ import time
 
 import click
 
+from ..errors import OptionError
 from ..options import ReadOptions, RenderOptions
 from . import cli, params
-from .common import OFFSET, PICTURE, QUIET, READ, SOUND, VIDEO, explicit_fields, shared
+from .common import OFFSET, PICTURE, QUIET, READ, SOUND, VIDEO, explicit_fields, shared, usage
 
 
 def _progress(quiet: bool, unit: str = "frames", label: str = ""):
@@ -62,16 +63,23 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object for machines.")
 @click.option("--contacts", "with_contacts", is_flag=True,
               help="Also each foot's contact intervals and the foot-skating measures.")
-def info_command(clip: str, read: ReadOptions, as_json: bool, with_contacts: bool) -> None:
+@click.option("--size", type=params.SIZE, default=f"{RenderOptions.width}x{RenderOptions.height}", show_default=True,
+              help="The frame size the render's camera is judged at (--camera auto depends on it).")
+def info_command(clip: str, read: ReadOptions, as_json: bool, with_contacts: bool, size: tuple[int, int]) -> None:
     """Describe CLIP (.bvh, .npy or .npz): joints, channels or skeleton, frames, frame rate,
-    bounds, up axis and units; every sample of a file of several. ``--contacts``: the feet too."""
+    bounds, up axis, units and the camera a render takes; every sample of a file of several.
+    ``--contacts``: the feet too."""
     from ..info import camera_choice, contacts, describe, format_contacts, format_text
     from ..readers import load
 
+    try:
+        options = RenderOptions(width=size[0], height=size[1])
+    except OptionError as e:
+        raise usage(e) from None
     found = load(clip, read)
     summaries = []
     for c in found if isinstance(found, list) else [found]:
-        summaries.append(describe(c) | camera_choice(c) | ({"contacts": contacts(c)} if with_contacts else {}))
+        summaries.append(describe(c) | camera_choice(c, options) | ({"contacts": contacts(c)} if with_contacts else {}))
     if as_json:
         click.echo(json.dumps(summaries if isinstance(found, list) else summaries[0], indent=2))
     else:
