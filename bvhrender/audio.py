@@ -48,9 +48,10 @@ def probe(path: str | os.PathLike) -> None:
 
 def find(folder: str | os.PathLike, relative: str) -> str | None:
     """The track for a capture at ``relative`` (its path under the input folder): the first of
-    ``folder/<relative without its extension>`` + each of ``EXTENSIONS`` that exists, or None."""
+    ``folder/<relative without its extension>`` + each of ``EXTENSIONS`` (or in capitals, as
+    some recorders write them) that exists, or None."""
     stem = os.path.join(os.fspath(folder), os.path.splitext(relative)[0])
-    return next((stem + ext for ext in EXTENSIONS if os.path.isfile(stem + ext)), None)
+    return next((stem + e for ext in EXTENSIONS for e in (ext, ext.upper()) if os.path.isfile(stem + e)), None)
 
 
 @dataclass(frozen=True)

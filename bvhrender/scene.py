@@ -155,10 +155,13 @@ class Scene:
         if not self.options.rescale:
             return
         first = self.clips[0].figure_height()
+        scaled = []
         for i, c in enumerate(self.clips[1:], 1):
             self.scales[i], how = units.factor(first, c.figure_height())
             if how is not None:
-                self.notes.append(f"scale: {c.name} x{self.scales[i]:.4g} ({how}; --no-rescale keeps file units)")
+                scaled.append(f"{c.name} x{self.scales[i]:.4g} ({how})")
+        if scaled:
+            self.notes.append(f"scale: {', '.join(scaled)}; --no-rescale keeps file units")
 
     def _figures(self, first: list[np.ndarray], sizes: list[float]) -> None:
         """Each clip's capsules, sized by its figure: left and right tinted, or overlaid in the

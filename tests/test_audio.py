@@ -133,7 +133,9 @@ def test_batch_finds_each_captures_track_and_reports_a_missing_one(tmp_path):
     src, sounds, out = tmp_path / "in", tmp_path / "sounds", tmp_path / "out"
     write_bvh(src / "a.bvh", 8)
     write_bvh(src / "deep" / "b.bvh", 8)
+    write_bvh(src / "c.bvh", 8)
     (sounds / "a").mkdir(parents=True)  # a folder named like the capture is not its track
+    write_wav(sounds / "c.WAV", 1.0)  # as some recorders name them
     write_wav(sounds / "a.flac.wav", 1.0)  # nor is a file whose stem differs
     write_wav(sounds / "a.wav", 1.0)
     result = run_bvhrender("batch", src, "-o", out, "--size", "96x72", "--audio-dir", sounds, "--jobs", "1",
@@ -141,6 +143,7 @@ def test_batch_finds_each_captures_track_and_reports_a_missing_one(tmp_path):
     assert result.returncode == 0, result.stderr
     assert [ln.split(": ")[1] for ln in streams(out / "a.mp4")] == ["Video", "Audio"]
     assert [ln.split(": ")[1] for ln in streams(out / "deep" / "b.mp4")] == ["Video"]
+    assert [ln.split(": ")[1] for ln in streams(out / "c.mp4")] == ["Video", "Audio"]
     records = {Path(r["input"]).name: r for r in json.loads((tmp_path / "r.json").read_text())["files"]}
     assert records["a.bvh"]["warning"] is None and records["a.bvh"]["status"] == "rendered"
     assert records["b.bvh"]["status"] == "rendered"

@@ -250,8 +250,8 @@ def test_clips_in_other_units_are_brought_to_the_first_clips_scale(layout):
     scene = Scene([walk, metres, odd], SMALL.replace(layout=layout, width=480))
     assert scene.scales == pytest.approx([1.0, 100.0, 7.3])
     assert drawn_heights(scene) == pytest.approx([drawn_heights(scene)[0]] * 3)
-    assert scene.notes[:2] == ["scale: metres x100 (metres to centimetres; --no-rescale keeps file units)",
-                               "scale: odd x7.3 (by figure height; --no-rescale keeps file units)"]
+    assert scene.notes[0] == ("scale: metres x100 (metres to centimetres), odd x7.3 (by figure height); "
+                              "--no-rescale keeps file units")
     if layout == "side":  # one scale: every tile at one distance
         assert len({round(float(np.linalg.norm(v.rig.base.eye - v.rig.base.target)), 6) for v in scene.views}) == 1
     kept = Scene([walk, metres], SMALL.replace(layout=layout, rescale=False))
