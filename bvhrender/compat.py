@@ -24,10 +24,10 @@ from .pipeline import RenderStats, render
 
 DPI = 100  # matplotlib's default: figsize (inches) x 100 = pixels
 GENERATED, GROUND_TRUTH = "#dd5a37", "#4d84aa"  # the original's first orange and first blue
-# The original scales some datasets "for visualisation"; only the flip of two of them changes
-# what a picture shows (bvhrender frames any scale itself).
+# The original scales some datasets "for visualisation" (two of them flipped, stored upside down)
+# before ``radius`` sets its axis limits: radius is in those scaled units.
 _FLIPPED = ("humanact12", "uestc")
-_SCALE = {"kit": 0.003, "humanml": 1.3}
+_SCALE = {"kit": 0.003, "humanml": 1.3, "humanact12": 1.5, "uestc": 1.5}
 
 
 def _rig(kinematic_tree: Sequence[Sequence[int]], joints: int) -> skeletons.Rig:
@@ -48,34 +48,38 @@ def _rig(kinematic_tree: Sequence[Sequence[int]], joints: int) -> skeletons.Rig:
     return skeletons.Rig("kinematic_tree", names, tuple(parents))
 
 
-def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequence[int]], joints: Any, title: str,
-                   dataset: str | None = None, figsize: tuple[float, float] = (3, 3), fps: float = 120,
-                   radius: float = 3, vis_mode: str = "default", gt_frames: Sequence[int] = (),
+def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequence[int]], joints: Any,
+                   title: str | Sequence[str], dataset: str | None = None, figsize: tuple[float, float] = (3, 3),
+                   fps: float = 120, radius: float = 3, vis_mode: str = "default", gt_frames: Sequence[int] = (),
                    **options: Any) -> RenderStats:
     """Write the motion ``joints`` (F, J, 3) as the MP4 or GIF ``save_path`` names.
 
     ``kinematic_tree``: the chains of joint indices drawn as lines; ``title``: the caption
-    (wrapped to the width); ``dataset``: ``humanact12`` and ``uestc`` are stored upside down
-    and flipped, as the original does; ``figsize``: inches at 100 dpi; ``fps``: the motion's
-    (and the video's) rate; ``radius``: the extent of the view in the data's units, as the
-    original's axis limits; ``vis_mode``: ``gt`` draws the whole motion in the ground-truth
-    colour; ``gt_frames``: frames drawn in that colour. ``options``: any ``RenderOptions``
-    field, to go beyond the original (``style="bones"``, ``label=True``).
+    (wrapped to the width), or a list of one per frame, each shown on its frame; ``dataset``:
+    the original's scale for ``radius`` (``humanact12`` and ``uestc`` are stored upside down and
+    flipped, as the original does); ``figsize``: inches at 100 dpi; ``fps``: the motion's (and
+    the video's) rate; ``radius``: the extent of the view, as the original's axis limits
+    (widened where the motion is taller: the original draws past them); ``vis_mode``:
+    ``gt`` draws the whole motion in the ground-truth colour; ``gt_frames``: frames drawn in that
+    colour. ``options``: any ``RenderOptions`` field, to go beyond the original
+    (``style="bones"``, ``label=True``).
     """
     data = np.asarray(joints, np.float64)
     data = data.reshape(len(data), -1, 3) if data.ndim == 2 else data
     if dataset in _FLIPPED:
         data = -data
     width, height = (2 * max(8, round(DPI * float(s) / 2)) for s in figsize)  # even, as H.264 needs
-    radius = float(radius) / _SCALE.get(dataset or "", 1.0)
-    # The original's axes span ``radius`` in height; a camera this far shows about that much.
-    distance = radius / (2 * math.tan(math.radians(camera.FOV_Y) / 2))
     clip = make(data, skeleton=_rig(kinematic_tree, data.shape[1]), fps=fps)
+    # The original's axes span ``radius`` in height, but it draws past them, so a motion taller
+    # than they are (a KIT body at the default radius: 0.003 x 1700 mm is 5 of its units) still
+    # shows whole: the view widens to keep it the share of the frame a follow camera keeps.
+    extent = max(float(radius) / _SCALE.get(dataset or "", 1.0), float(np.ptp(data[..., 1])) / camera.FOLLOW_FILL)
+    distance = extent / (2 * math.tan(math.radians(camera.FOV_Y) / 2))  # a camera this far shows about that
     # The original's floor is a plain plane: no grid lines, so the floor under the moving camera
     # is drawn once
     base = RenderOptions(style="bones", width=width, height=height, camera="follow", distance=distance,
-                         title=title or None, color=GROUND_TRUTH if vis_mode == "gt" else GENERATED,
-                         up="y", grid=False)
+                         title=(title or None) if isinstance(title, str) else title,
+                         color=GROUND_TRUTH if vis_mode == "gt" else GENERATED, up="y", grid=False)
     frames = sorted({int(f) for f in gt_frames})
     if frames:
         options.setdefault("highlight_frames", ",".join(f"{f}:{f + 1}" for f in frames))

@@ -83,8 +83,8 @@ class Label:
     """Text coverage (h, w) float32 with its top-left corner at (x, y) in frame pixels.
 
     ``fixed``: this very object comes in every frame of the render (a name, a caption, not a
-    frame stamp), so the renderer may keep it in its cached background and draw it only when a
-    figure comes over it."""
+    frame stamp), or of a stretch of it (a title that changes partway), so the renderer may keep
+    it in its cached background and draw it only when a figure comes over it."""
 
     mask: np.ndarray
     x: int

@@ -1,7 +1,8 @@
 """Frame labels: each clip's name, and with ``label`` the capture's own frame and time, in the
 built-in font; a title across the top and each clip's caption (a generated sample's prompt),
 word-wrapped. A label's fixed part is fitted to its tile and rasterised once per render; only
-the stamp (``frame 51  2.13 s``) is drawn per frame.
+the stamp (``frame 51  2.13 s``) is drawn per frame. A title may change partway (a text per
+frame): each text is rasterised once, and shown on the frames that have it.
 """
 
 from __future__ import annotations
@@ -93,20 +94,21 @@ class Labels:
     ``names``/``colors``/``captions``: per clip; ``tiles``: (viewport, clip indices, view name
     or None) per tile; ``overlay``: all clips in one tile, a line per name in the clip's colour
     (and each tile its view's name above them); ``stamped``: add the stamp; ``title``: a caption
-    across the top of the frame.
+    across the top of the frame, or one per frame of the first clip's capture (the labels below
+    sit under the tallest).
     """
 
     def __init__(self, names: list[str], colors: list, clocks: list[Timeline], tiles: list,
                  width: int, height: int, *, overlay: bool, stamped: bool, length: int,
-                 captions: list[str | None] | None = None, title: str | None = None):
+                 captions: list[str | None] | None = None, title: str | tuple[str, ...] | None = None):
         sc = self.scale = label_scale(height)
         self._fixed: dict[int, Label] = {}  # each fixed part's Label, one object for every frame
         margin = 6 * sc
         captions = captions or [None] * len(names)
         self.parts: list[_Part] = []
-        top = 5 * sc
-        if title:
-            top = self._text(wrap(title, width - 2 * margin, sc), margin, top, width - 2 * margin) + 3 * sc
+        self._clock = clocks[0]
+        self._titles = None if title is None or isinstance(title, str) else title  # per capture frame
+        top = self._title_block(title, margin, width - 2 * margin)
         if overlay:
             for vp, _, view in tiles:
                 if view:
@@ -133,9 +135,26 @@ class Labels:
                 mask = text_mask(name + ("  " if stamped else ""), sc) if name else None
                 self.parts.append(_Part(vp[0] + margin, y, mask, clocks[i] if stamped else None, room, TEXT_COLOR))
                 y += LINE_HEIGHT * sc
-            caption = captions[i] if not (title and len(tiles) == 1) else None  # one tile: the title is its caption
+            titled = bool(self._hidden) and len(tiles) == 1  # one tile: the title is its caption
+            caption = captions[i] if not titled else None
             if caption:
                 self._text(wrap(caption, room, sc), vp[0] + margin, y, room)
+
+    def _title_block(self, title: str | tuple[str, ...] | None, x: int, room: int) -> int:
+        """Each distinct title's lines at the top of the frame, and by title the others' parts
+        (``_hidden``); the y below the tallest."""
+        sc = self.scale
+        top = bottom = 5 * sc
+        lines: dict[str, range] = {}
+        for text in dict.fromkeys([title] if isinstance(title, str) else title or ()):
+            if text:
+                start = len(self.parts)
+                bottom = max(bottom, self._text(wrap(text, room, sc), x, top, room) + 3 * sc)
+                lines[text] = range(start, len(self.parts))
+        self._title_parts = frozenset(i for span in lines.values() for i in span)
+        self._hidden: dict[str, frozenset[int]] = {text: self._title_parts.difference(span)
+                                                   for text, span in lines.items()}
+        return bottom
 
     def _text(self, text: str, x: int, y: int, room: int) -> int:
         """A fixed block of text at (x, y), a label a line (the renderer redraws a fixed label
@@ -150,7 +169,10 @@ class Labels:
         """The labels of output frame ``k``."""
         sc = self.scale
         out = []
+        hidden = self._hidden_at(k)
         for i, part in enumerate(self.parts):
+            if i in hidden:
+                continue
             mask = part.mask
             if part.clock is None:
                 if i not in self._fixed:
@@ -162,3 +184,10 @@ class Labels:
                 text = np.concatenate([mask, np.zeros((mask.shape[0], sc), np.float32), text], axis=1)
             out.append(Label(text[:, : max(part.room, 0)], part.x, part.y, part.color, sc))
         return tuple(out)
+
+    def _hidden_at(self, k: int) -> frozenset[int]:
+        """The title parts output frame ``k`` does not show: those of every title but its own."""
+        if self._titles is None:
+            return frozenset()
+        frame = min(max(self._clock.capture_time(k)[0], 0), len(self._titles) - 1)
+        return self._hidden.get(self._titles[frame], self._title_parts)  # an empty title: none shown

@@ -239,7 +239,7 @@ class RenderOptions(_Options):
     preset: str = "veryfast"
     layout: str = "side"  # several clips: side by side, overlaid in one scene, or in a grid
     columns: int | None = None  # grid columns; None: a file of samples' own, else about square
-    title: str | None = None  # a caption across the top, word-wrapped
+    title: str | tuple[str, ...] | None = None  # a caption across the top, word-wrapped; or one per frame
     rescale: bool = True  # several clips in different units: bring them to the first one's
     floor: str | float = "auto"  # one of FLOORS, or a height along the up axis in the first clip's units
     grid: bool = True  # grid lines on the floor (without, a moving camera's floor is drawn once)
@@ -287,8 +287,8 @@ class RenderOptions(_Options):
                 set_(name, Time.parse(getattr(self, name), name))
         if self.columns is not None:
             set_("columns", _integer("columns", self.columns, 1, 1024))
-        if self.title is not None and (not isinstance(self.title, str) or len(self.title) > MAX_TITLE):
-            raise OptionError("title", f"must be text of at most {MAX_TITLE} characters")
+        if self.title is not None:
+            set_("title", _title(self.title))
         set_("floor", parse_floor(self.floor))
         set_("rescale", _flag("rescale", self.rescale))
         set_("grid", _flag("grid", self.grid))
@@ -325,6 +325,16 @@ class RenderOptions(_Options):
             from .targets import check_file
 
             set_("targets", check_file(self.targets))
+
+
+def _title(value: Any) -> str | tuple[str, ...]:
+    """A title, or a list of them (one per frame of the first clip, as research code captions a
+    motion whose text changes partway) as a tuple."""
+    texts = value if isinstance(value, (list, tuple)) else (value,)
+    if not all(isinstance(t, str) and len(t) <= MAX_TITLE for t in texts):
+        raise OptionError("title", f"must be text of at most {MAX_TITLE} characters, or a list of such texts, "
+                                   "one per frame")
+    return value if isinstance(value, str) else tuple(texts)
 
 
 def _items(field: str, value: Any) -> tuple[str, ...]:

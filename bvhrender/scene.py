@@ -107,6 +107,7 @@ class Scene:
         self._file_columns = clips.columns if isinstance(clips, Samples) else None
         self.clips = [clips] if isinstance(clips, Motion) else list(clips)
         self._clock(max_fps)
+        _check_titles(o.title, self.clips[0])
         self.up = self.clips[0].up_axis() if o.up == "auto" else o.up
         self.upv = camera.UP[self.up]
         self._turns = [None if u == self.up else _TURN[(u, self.up)]
@@ -407,6 +408,13 @@ def _check_distance(distance: float | None, size: float) -> None:
         lo, hi = (f * size for f in _DISTANCE)
         raise OptionError("distance", f"{distance:g} is out of reach of a figure {size:.3g} units across "
                                       f"(use {lo:.3g} to {hi:.3g})")
+
+
+def _check_titles(title: str | tuple[str, ...] | None, clip: Motion) -> None:
+    """``OptionError`` for titles per frame that are not one for each frame of the first clip."""
+    if title is not None and not isinstance(title, str) and len(title) != len(clip):
+        raise OptionError("title", f"{len(title)} titles for the {len(clip)} frames of {_where(clip)}: "
+                                   "give one per frame")
 
 
 def _where(clip: Motion) -> str:

@@ -139,6 +139,34 @@ def test_fixed_labels_kept_in_the_background_look_as_drawn_each_frame(tmp_path, 
     assert taken_off or share < 0.5  # the grid's figures do come over their captions
 
 
+@pytest.mark.parametrize("camera", ["fit", "follow"])
+def test_a_title_that_changes_partway_costs_what_one_title_does(renderer, monkeypatch, camera):
+    """A title per frame, while it stays the same, costs what one title does (kept in the cached
+    background where that one is); where it changes the base is made anew (the floor drawn
+    again) once. Every frame looks as drawn afresh."""
+    passes = renderer._passes
+    ground, label = passes.ground, passes.label
+    counts = {"ground": 0, "label": 0}
+    monkeypatch.setattr(passes, "ground", lambda t: (counts.update(ground=counts["ground"] + 1), ground(t)))
+    monkeypatch.setattr(passes, "label", lambda lab, rect: (counts.update(label=counts["label"] + 1),
+                                                            label(lab, rect)))
+
+    def cost(title) -> tuple[int, int]:
+        counts.update(ground=0, label=0)
+        options = SMALL.replace(width=320, height=240, title=title, end=20, camera=camera)  # clear of the figure
+        with gl.Renderer(320, 240) as each:
+            for frame in bvhrender.prepare(WALK, options).frames():
+                renderer.draw(frame)
+                each.draw(dataclasses.replace(frame, labels=tuple(dataclasses.replace(lab, fixed=False)
+                                                                  for lab in frame.labels)))
+                np.testing.assert_array_equal(renderer.rgb(), each.rgb())
+        return counts["ground"], counts["label"]
+
+    one = cost("a person walks")
+    partway = cost(("a person walks",) * 10 + ("then waves",) * (len(bvhrender.load(WALK)) - 10))
+    assert one[1] < 5 and partway == (one[0] + 1, one[1] + 1), (one, partway)  # kept, not drawn every frame
+
+
 def test_shadows_reach_as_far_as_the_bound_says(walk, renderer):
     """With the bound shrunk to the capsules alone, shadow pixels fall outside it: the shadow
     part of the footprint is needed, so the test above would catch a shader reaching further."""

@@ -280,6 +280,55 @@ def test_plot_3d_motion_is_a_drop_in(tmp_path):
     assert (tmp_path / "arm.gif").stat().st_size > 0
 
 
+def test_plot_3d_motion_takes_a_title_per_frame(tmp_path):
+    """MDM's list of titles, one per frame (its text changing partway), each on its own frame
+    and wrapped as one title is; a list of the wrong length is refused, nothing written."""
+    from bvhrender.skeletons import T2M_CHAINS
+
+    walk, size = t2m_walk(12), dict(figsize=(1.6, 1.2), fps=20)
+    first, then = "a person walks", "then stops and waves with both hands"
+    bvhrender.plot_3d_motion(str(tmp_path / "both.mp4"), T2M_CHAINS, walk, [first] * 5 + [then] * 7, **size)
+    for text in (first, then):
+        bvhrender.plot_3d_motion(str(tmp_path / f"{len(text)}.mp4"), T2M_CHAINS, walk, text, **size)
+    _, both = decode(tmp_path / "both.mp4")
+    _, ones = decode(tmp_path / f"{len(first)}.mp4")
+    _, thens = decode(tmp_path / f"{len(then)}.mp4")
+    top = slice(0, 20)  # the two lines ``then`` wraps to
+    far = lambda a, b: int(np.abs(a[top].astype(int) - b[top].astype(int)).max())  # noqa: E731
+    for k in (0, 4, 5, 11):
+        own, other = (ones, thens) if k < 5 else (thens, ones)
+        assert far(both[k], own[k]) < 40 < 100 < far(both[k], other[k]), k  # (the encoder's own noise aside)
+    out = tmp_path / "short.mp4"
+    with pytest.raises(OptionError, match="^title: 4 titles for the 12 frames of .*: give one per frame$"):
+        bvhrender.plot_3d_motion(str(out), T2M_CHAINS, walk, [first] * 4, **size)
+    assert not out.exists()
+
+
+def figure_rows(frame: np.ndarray) -> tuple[int, int]:
+    """The first and last rows the figure's orange covers."""
+    orange = (frame[..., 0].astype(int) - frame[..., 2].astype(int)) > 60
+    rows = np.flatnonzero(orange.any(axis=1))
+    return int(rows[0]), int(rows[-1])
+
+
+@pytest.mark.parametrize("dataset, scale", [("kit", 1000.0), ("humanact12", -1.0)])
+def test_plot_3d_motion_frames_every_dataset_as_humanml(tmp_path, dataset, scale):
+    """The original's own scales before ``radius``: a KIT body in millimetres at the default
+    radius (0.003 x 1.6 m is taller than its axes, which it draws past) shows whole, as tall
+    as the same motion in metres with ``humanml``; humanact12's, stored upside down, too."""
+    from bvhrender.skeletons import T2M_CHAINS
+
+    walk = t2m_walk(4)
+    heights = {}
+    for name, data in (("humanml", walk), (dataset, walk * scale)):
+        bvhrender.plot_3d_motion(str(tmp_path / f"{name}.mp4"), T2M_CHAINS, data, "", dataset=name, fps=20)
+        frame = decode(tmp_path / f"{name}.mp4")[1][0]
+        top, bottom = figure_rows(frame)
+        assert top > 0 and bottom < frame.shape[0] - 1, (name, top, bottom)  # nothing cut at an edge
+        heights[name] = (bottom - top) / frame.shape[0]
+    assert 0.5 < heights["humanml"] < 0.8 and abs(heights[dataset] - heights["humanml"]) < 0.05, heights
+
+
 def test_check_and_sheet_take_arrays(tmp_path, walk_npy):
     golden = tmp_path / "golden"
     assert run_bvhrender("check", walk_npy, "--golden", golden, "--update", "--size", "64x48").returncode == 0

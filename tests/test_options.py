@@ -16,7 +16,8 @@ from bvhrender.options import ReadOptions, RenderOptions, Time, build, parse_col
      ("distance", math.nan), ("azimuth", math.nan), ("elevation", math.inf), ("width", 8), ("width", "160"),
      ("width", 160.0), ("width", True), ("height", 10**6), ("style", "blobs"), ("preset", "fastest"), ("crf", 60),
      ("msaa", 3), ("msaa", "4"), ("color", "#12"), ("background", None), ("label", "no"), ("label", 1), ("grid", "no"),
-     ("start", "abc"), ("start", -5), ("end", "infs"), ("view", "under"), ("layout", None)],
+     ("start", "abc"), ("start", -5), ("end", "infs"), ("view", "under"), ("layout", None), ("title", 3),
+     ("title", ["a", 3]), ("title", "x" * 2001)],
 )
 def test_bad_values_are_refused_naming_the_field(field, value):
     with pytest.raises(OptionError) as info:
@@ -51,6 +52,8 @@ def test_options_round_trip_through_a_dict():
     doc = o.to_dict()
     assert doc["start"] == "2s" and doc["end"] == "100"
     assert RenderOptions.from_dict(doc) == o
+    titled = RenderOptions(title=["a person walks", "then stops"])  # one per frame: a list (JSON's) as a tuple
+    assert titled.title == ("a person walks", "then stops") and RenderOptions.from_dict(titled.to_dict()) == titled
     with pytest.raises(OptionError, match="did you mean 'width'"):
         RenderOptions.from_dict({**doc, "wdth": 3})
     with pytest.raises(OptionError):

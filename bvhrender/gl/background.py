@@ -13,7 +13,8 @@ it slides to, so there nothing moves.
 
 Labels that are the same every frame (names, captions) and clear of every floor are drawn into
 the base when it is made, so they come back with every copy; one is drawn again only where a
-figure comes over it, over the base as it was before its labels (kept for that).
+figure comes over it, over the base as it was before its labels (kept for that). Where they
+change (a title that changes partway), the base is made anew, once.
 """
 
 from __future__ import annotations
