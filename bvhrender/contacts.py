@@ -178,7 +178,6 @@ def _speed(flat: np.ndarray, fps: float) -> np.ndarray:
     return np.linalg.norm(np.gradient(flat, axis=0), axis=2) * fps
 
 
-UP = {"y": np.array([0.0, 1.0, 0.0]), "z": np.array([0.0, 0.0, 1.0])}
 _CHUNK = 2048
 
 
@@ -190,9 +189,9 @@ def of_positions(positions: np.ndarray, names, parents, up: np.ndarray, fps: flo
 
 
 def of_clip(clip, limits: Thresholds | None = None) -> Contacts:
-    """Contacts of a clip (anything with names, parents, ``world_positions``, ``up_axis``,
+    """Contacts of a clip (anything with names, parents, ``world_positions``, ``up_vector``,
     ``figure_height`` and ``fps``), read in chunks of frames."""
-    up = UP[clip.up_axis()]
+    up = clip.up_vector()
     n = len(clip)
     sample = clip.world_positions(np.unique(np.linspace(0, n - 1, min(n, 64)).astype(int)))
     feet = find_feet(clip.names, clip.parents, sample, up)

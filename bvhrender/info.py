@@ -55,6 +55,7 @@ def describe(clip: Motion) -> dict[str, Any]:
         "duration": clip.duration,
         "bounds": {"min": lo.tolist(), "max": hi.tolist()},
         "up_axis": clip.up_axis(),
+        "upside_down": clip.upside_down(),
         "figure_height": height,
         "units_guess": guess_units(height),
         "position_readings": getattr(clip, "position_readings", {}),
@@ -101,7 +102,8 @@ def format_text(summary: dict[str, Any]) -> str:
         f"frames:      {summary['frames']} at {rate}",
         f"duration:    {summary['duration']:.3f} s",
         f"bounds:      min {fmt(summary['bounds']['min'])}  max {fmt(summary['bounds']['max'])}",
-        f"up axis:     {summary['up_axis'].upper()} (figure about {summary['figure_height']:.4g} units tall: "
+        f"up axis:     {summary['up_axis'].upper()}{', head downwards (drawn upright)' * summary['upside_down']}"
+        f" (figure about {summary['figure_height']:.4g} units tall: "
         f"{summary['units_guess']}, if it is a person)",
     ]
     if summary.get("camera_note"):

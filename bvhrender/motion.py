@@ -143,19 +143,33 @@ class Motion:
         return np.median(pos.max(axis=1) - pos.min(axis=1), axis=0)
 
     @cached_property
-    def _up_axis(self) -> str:
+    def _up(self) -> tuple[str, bool]:
+        """(axis, upside down): see ``up_axis`` and ``upside_down``."""
         head, feet = head_and_feet(self.skeleton)
         if head is not None and feet:
             pos = self._sample_positions()
             rise = np.median(pos[:, head] - pos[:, feet].mean(axis=1), axis=0)
-            return "z" if abs(rise[2]) > abs(rise[1]) else "y"
+            axis = 2 if abs(rise[2]) > abs(rise[1]) else 1
+            return "yz"[axis - 1], bool(rise[axis] < 0)
         extents = self._extents
-        return "z" if extents[2] > extents[1] else "y"
+        return ("z" if extents[2] > extents[1] else "y"), False
 
     def up_axis(self) -> str:
         """"y" or "z": the direction from the feet to the head where the names show them, else
         the axis along which the figure is, frame by frame, the taller (median)."""
-        return self._up_axis
+        return self._up[0]
+
+    def upside_down(self) -> bool:
+        """Whether the names show the head below the feet along ``up_axis`` (a pose estimator's
+        camera coordinates, Y pointing down): a render turns the figure upright."""
+        return self._up[1]
+
+    def up_vector(self) -> np.ndarray:
+        """The direction from the feet to the head: ``up_axis``'s unit vector, negated when
+        ``upside_down``."""
+        v = np.zeros(3)
+        v["xyz".index(self.up_axis())] = -1.0 if self.upside_down() else 1.0
+        return v
 
     def figure_height(self) -> float:
         """The figure's typical size along its up axis (median over frames), in file units."""

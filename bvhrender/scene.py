@@ -40,6 +40,7 @@ ClipLike = Motion | str | os.PathLike
 # Z-up to Y-up and back: quarter turns about X, so clips with different up axes share one scene.
 _TURN = {("z", "y"): np.array([[1.0, 0, 0], [0, 0, 1], [0, -1, 0]]),
          ("y", "z"): np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])}
+_UPRIGHT = np.diag([1.0, -1.0, -1.0])  # half a turn about X: a figure upside down in Y or Z, upright
 
 
 @dataclass(frozen=True)
@@ -110,8 +111,7 @@ class Scene:
         _check_titles(o.title, self.clips[0])
         self.up = self.clips[0].up_axis() if o.up == "auto" else o.up
         self.upv = camera.UP[self.up]
-        self._turns = [None if u == self.up else _TURN[(u, self.up)]
-                       for u in (c.up_axis() if o.up == "auto" else o.up for c in self.clips)]
+        self._turns = [self._turn(c) for c in self.clips]
         self._origin = np.zeros(3)
         self.notes: list[str] = []  # what was decided for the user, for the summary line
         self._rescale()
@@ -149,6 +149,16 @@ class Scene:
         self.fps = self.timelines[0].fps
         self.length = max(t.length for t in self.timelines)
 
+    def _turn(self, clip: Motion) -> np.ndarray | None:
+        """The rotation from ``clip``'s axes to the scene's (None: none): its up axis to the
+        scene's, a figure upside down (``Motion.upside_down``) half a turn upright first."""
+        auto = self.options.up == "auto"
+        axis = clip.up_axis() if auto else self.options.up
+        turn = None if axis == self.up else _TURN[(axis, self.up)]
+        if auto and clip.upside_down():
+            turn = _UPRIGHT if turn is None else turn @ _UPRIGHT
+        return turn
+
     def _rescale(self) -> None:
         """``scales``: each clip's factor to the first clip's units (``units.factor``; all 1 with
         ``rescale`` off), said in ``notes`` where one is not 1."""
@@ -180,7 +190,7 @@ class Scene:
             side = np.zeros_like(side) if self.overlay else side
             color = parse_color(o.color if i == 0 or not self.overlay else _PALETTE[(i - 1) % len(_PALETTE)])
             if o.style == "body":
-                up = camera.UP[c.up_axis() if o.up == "auto" else o.up]  # in the file's axes, as the mesh is
+                up = c.up_vector() if o.up == "auto" else camera.UP[o.up]  # in the file's axes, as the mesh is
                 self.bodies.append(body.for_clip(c, self._to_scene(i), up, side, color, texture, height=o.height))
                 self.figures.append(self.bodies[-1].figure)
             else:

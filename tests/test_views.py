@@ -286,3 +286,22 @@ def test_a_narrow_tiles_label_drops_the_clip_name_before_cutting_the_view():
     for chars in range(1, 30):  # never a bare ": view", never wider than the tile
         label = tile_name("bvhtoolbox_walk", "three-quarter", width(chars), 1, keep=2)
         assert not label.startswith(":") and len(label) <= max(chars - 2, 0)
+
+
+def test_a_figure_upside_down_is_drawn_upright(tmp_path):
+    """A pose estimator's camera coordinates (Y down, Z forward: half a turn about X from Y up)
+    draw the very image of the figure upright; its contacts are the same, and info says so."""
+    from bvhrender import contacts
+
+    from motion_synth import t2m_walk
+
+    walk = t2m_walk(30)
+    upright, flipped = (bvhrender.from_joints(p, skeleton="t2m", fps=20) for p in (walk, walk * [1.0, -1.0, -1.0]))
+    assert (upright.upside_down(), flipped.upside_down(), flipped.up_axis()) == (False, True, "y")
+    assert np.allclose(flipped.up_vector(), [0.0, -1.0, 0.0])
+    a, b = (next(bvhrender.frames(c, indices=[20], width=160, height=120)) for c in (upright, flipped))
+    assert np.array_equal(a, b)
+    assert contacts.of_clip(flipped).summary() == contacts.of_clip(upright).summary()
+    np.save(tmp_path / "down.npy", walk * [1.0, -1.0, -1.0])
+    result = run_bvhrender("info", tmp_path / "down.npy")
+    assert result.returncode == 0 and "up axis:     Y, head downwards (drawn upright)" in result.stdout, result.stderr
