@@ -52,16 +52,37 @@ class JointClip(Motion):
                          part=self.part, rig_reason=self.rig_reason, fps_reason=self.fps_reason)
 
 
-def check_positions(positions: np.ndarray, where: str) -> None:
-    """``InputError`` for positions (F, J, 3) with no frames or with NaN or infinite values."""
-    if positions.shape[0] == 0:
-        raise InputError(f"shape {positions.shape}: no frames", where)
-    bad = ~np.isfinite(positions).all(axis=(1, 2))
+MAX_REACH = 1e15  # float64 steps an eighth of a unit here: farther out a figure is drawn coarse, then as a point
+MAX_SPAN = 1e9  # as BVH's values: a motion larger than this is corrupt, and its squares overflow
+
+
+def check_frames(values: np.ndarray, where: str) -> None:
+    """``InputError`` for an array of frames (F, ...) with no frames, with NaN or infinite values,
+    or with values past ±``MAX_REACH``, naming its shape: a file's own array is checked before
+    any arithmetic, so what is wrong is said of what the file holds (and no NumPy warning)."""
+    if values.shape[0] == 0:
+        raise InputError(f"shape {values.shape}: no frames", where)
+    flat = values.reshape(len(values), -1)
+    bad = ~np.isfinite(flat).all(axis=1)
     if bad.any():
         frames = np.flatnonzero(bad)
         listed = ", ".join(map(str, frames[:5])) + (", ..." if len(frames) > 5 else "")
-        raise InputError(f"shape {positions.shape}: NaN or infinite values in {len(frames)} frame"
+        raise InputError(f"shape {values.shape}: NaN or infinite values in {len(frames)} frame"
                          f"{'s' if len(frames) != 1 else ''} ({listed})", where)
+    reach = float(np.abs(flat).max(initial=0.0))
+    if reach > MAX_REACH:
+        raise InputError(f"shape {values.shape}: {reach:.4g} is out of range (joint arrays' values must be "
+                         "within ±1e15)", where)
+
+
+def check_positions(positions: np.ndarray, where: str) -> None:
+    """``check_frames`` for positions (F, J, 3), and ``InputError`` for a motion spanning more than
+    ``MAX_SPAN`` (a figure far from the origin is fine: the scene is moved to it)."""
+    check_frames(positions, where)
+    span = float(np.ptp(positions, axis=(0, 1)).max()) if positions.size else 0.0
+    if span > MAX_SPAN:
+        raise InputError(f"shape {positions.shape}: the joints span {span:.4g} units (joint positions may span "
+                         "at most 1e9)", where)
 
 
 def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, fps: float | None = None,

@@ -167,6 +167,7 @@ def _clip(array: np.ndarray, read: ReadOptions, where: str, *, caption: str | No
         raise OptionError("mean", f"{where} holds joint positions {array.shape}; --mean/--std de-normalise "
                                   "feature vectors only")
     if layout == "features":
+        joints.check_frames(array, where)  # what the file holds, not what it decodes to
         positions = features.decode(_denormalised(array, read, where))
     elif layout == "mdm":
         positions = np.transpose(array, (2, 0, 1))
@@ -186,9 +187,11 @@ def _denormalised(array: np.ndarray, read: ReadOptions, where: str) -> np.ndarra
     stats = []
     for path in (read.mean, read.std):
         value = arrays.read(path)
-        if not isinstance(value, np.ndarray) or value.dtype.kind not in "fiu" or value.shape != (width,):
+        if (not isinstance(value, np.ndarray) or value.dtype.kind not in "fiu" or value.shape != (width,)
+                or not (np.abs(value) <= joints.MAX_REACH).all()):  # NaN too, so the decode warns of nothing
             shape = getattr(value, "shape", type(value).__name__)
-            raise InputError(f"shape {shape}: expected ({width},) to match the features of {where}", path)
+            raise InputError(f"shape {shape}: expected ({width},) numbers within ±1e15 to match "
+                             f"the features of {where}", path)
         stats.append(value.astype(np.float64))
     return array * stats[1] + stats[0]
 

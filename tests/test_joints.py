@@ -362,3 +362,26 @@ def test_malformed_numpy_files_are_one_line_errors(tmp_path, name, data, message
     else:
         path.write_bytes(data)
     assert_one_line_error(run_bvhrender("info", path), f"{path}: {message}")
+
+
+@pytest.mark.parametrize("name, array, message", [
+    ("far.npy", lambda: t2m_walk(30).astype(np.float64) * 1e300,
+     "shape (30, 22, 3): 1.7e+300 is out of range (joint arrays' values must be within ±1e15)"),
+    ("huge.npy", lambda: t2m_walk(30).astype(np.float64) * 1e10,
+     "shape (30, 22, 3): the joints span 1.755e+10 units (joint positions may span at most 1e9)"),
+    ("inf.npy", lambda: np.full((10, 263), np.inf, np.float32),
+     "shape (10, 263): NaN or infinite values in 10 frames (0, 1, 2, 3, 4, ...)"),
+])
+def test_numbers_too_large_to_draw_are_one_line_errors_without_warnings(tmp_path, name, array, message):
+    """Overflow is said of the file, in one line: no NumPy warning before it, no internal error."""
+    path = tmp_path / name
+    np.save(path, array())
+    assert_one_line_error(run_bvhrender("info", path), f"{path}: {message}")
+
+
+def test_a_motion_far_from_the_origin_is_drawn_as_at_it(tmp_path):
+    walk = t2m_walk(6).astype(np.float64)
+    np.save(tmp_path / "near.npy", walk)
+    np.save(tmp_path / "far.npy", walk + 1e12)
+    near, far = (next(bvhrender.frames(str(tmp_path / n), width=64, height=48)) for n in ("near.npy", "far.npy"))
+    assert np.abs(near.astype(int) - far.astype(int)).max() < 40
