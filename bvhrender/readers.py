@@ -202,22 +202,39 @@ def _samples(data: Mapping, read: ReadOptions, where: str) -> Samples:
     if motion.ndim != 4 or motion.shape[2] != 3 or motion.shape[0] == 0:
         raise InputError(f"'motion' has shape {motion.shape}: expected samples (N, joints, 3, frames)", where)
     n, frames = motion.shape[0], motion.shape[3]
-    lengths = np.asarray(data.get("lengths", [frames] * n)).reshape(-1)
+    if frames == 0:
+        raise InputError(f"'motion' has shape {motion.shape}: the file holds no frames", where)
+    lengths = _lengths(data.get("lengths", [frames] * n), frames, where)
     texts = list(data.get("text", [None] * n))
     if len(lengths) != n or len(texts) != n:
         raise InputError(f"has {n} samples but {len(lengths)} lengths and {len(texts)} texts", where)
-    if lengths.dtype.kind not in "iu" or (lengths < 1).any() or (lengths > frames).any():
-        raise InputError(f"lengths must be whole numbers from 1 to {frames} (the frames stored), got "
-                         f"{lengths.tolist()[:8]}", where)
     picks = range(n)
     if read.sample is not None:
         if read.sample >= n:
             raise InputError(f"has {n} samples, so --sample must be from 0 to {n - 1}, not {read.sample}", where)
         picks = [read.sample]
     tags = part_tags(n)
-    clips = [_clip(np.transpose(motion[i, :, :, : int(lengths[i])], (2, 0, 1)), read, where,
-                   caption=texts[i] if isinstance(texts[i], str) else None, part=tags[i])
-             for i in picks]
+    clips = [_sample(motion[i, :, :, : lengths[i]], read, where, i, texts[i], tags[i]) for i in picks]
     columns = data.get("num_samples")
     valid = isinstance(columns, (int, np.integer)) and 0 < columns <= n and n % columns == 0
     return Samples(clips, int(columns) if valid else n)
+
+
+def _lengths(value: Any, frames: int, where: str) -> np.ndarray:
+    """Each sample's frame count: whole numbers (floats too, as some forks save them) from 1 up,
+    cut to the ``frames`` stored, as MDM's own ``motion[..., :length]`` cuts them."""
+    lengths = np.asarray(value).reshape(-1)
+    whole = lengths.dtype.kind in "iuf" and (np.isfinite(lengths) & (lengths == np.floor(lengths))
+                                             & (lengths >= 1)).all()
+    if not whole:
+        raise InputError(f"lengths must be whole numbers from 1 up, got {lengths.tolist()[:8]}", where)
+    return np.minimum(lengths, frames).astype(np.int64)
+
+
+def _sample(motion: np.ndarray, read: ReadOptions, where: str, index: int, text: Any, part: str) -> JointClip:
+    """Sample ``index`` (J, 3, F) as a clip; what is wrong with it says which sample it is."""
+    try:
+        return _clip(np.transpose(motion, (2, 0, 1)), read, where, caption=text if isinstance(text, str) else None,
+                     part=part)
+    except InputError as e:
+        raise InputError(f"sample {index}: {e.reason}", where) from None

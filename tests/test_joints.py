@@ -385,3 +385,41 @@ def test_a_motion_far_from_the_origin_is_drawn_as_at_it(tmp_path):
     np.save(tmp_path / "far.npy", walk + 1e12)
     near, far = (next(bvhrender.frames(str(tmp_path / n), width=64, height=48)) for n in ("near.npy", "far.npy"))
     assert np.abs(near.astype(int) - far.astype(int)).max() < 40
+
+
+def test_feature_vectors_are_checked_as_the_file_holds_them(tmp_path):
+    feats = np.zeros((101, 263))
+    feats[5, 7] = np.nan
+    np.save(tmp_path / "gen.npy", feats)
+    np.save(tmp_path / "empty.npy", np.zeros((0, 263)))
+    with pytest.raises(InputError, match=r"gen\.npy: shape \(101, 263\): NaN or infinite values in 1 frame \(5\)$"):
+        bvhrender.load(tmp_path / "gen.npy")
+    with pytest.raises(InputError, match=r"empty\.npy: shape \(0, 263\): no frames$"):
+        bvhrender.load(tmp_path / "empty.npy")
+
+
+def test_a_bad_sample_of_a_results_file_is_named(tmp_path):
+    data = mdm_results(samples=3, repetitions=2, frames=40)
+    data["motion"][3, 5, 1, 10] = np.nan
+    np.save(tmp_path / "res.npy", data)
+    result = run_bvhrender("info", tmp_path / "res.npy")
+    assert_one_line_error(result, "res.npy: sample 3: shape (40, 22, 3): NaN or infinite values in 1 frame (10)")
+    np.save(tmp_path / "none.npy", {**data, "motion": data["motion"][..., :0]})
+    with pytest.raises(InputError, match=r"'motion' has shape \(6, 22, 3, 0\): the file holds no frames$"):
+        bvhrender.load(tmp_path / "none.npy")
+
+
+@pytest.mark.parametrize("lengths, expected", [
+    (np.array([40, 38]), [30, 30]),  # longer than the frames stored: cut to them, as MDM's slice cuts
+    (np.float32([28, 26]), [28, 26]),  # whole-valued floats, as some forks save them
+    (np.float32([28, 26.5]), r"lengths must be whole numbers from 1 up, got \[28.0, 26.5\]"),
+    (np.array([0, 3]), r"lengths must be whole numbers from 1 up, got \[0, 3\]"),
+    (np.array([np.inf, np.nan]), r"lengths must be whole numbers from 1 up, got \[inf, nan\]"),
+])
+def test_results_lengths_are_cut_to_the_frames_stored(tmp_path, lengths, expected):
+    np.save(tmp_path / "res.npy", {**mdm_results(samples=1, repetitions=2, frames=30), "lengths": lengths})
+    if isinstance(expected, str):
+        with pytest.raises(InputError, match=expected):
+            bvhrender.load(tmp_path / "res.npy")
+    else:
+        assert [len(c) for c in bvhrender.load(tmp_path / "res.npy")] == expected
