@@ -4,8 +4,9 @@
 - ``.npy`` / ``.npz`` joint positions (F, J, 3) or (F, J*3), MDM's per-sample (J, 3, F), or
   HumanML3D/KIT feature vectors (F, 263 | 251): a ``JointClip``.
 - MDM's ``results.npy`` (a pickled dict with ``motion`` (N, J, 3, F), ``text``, ``lengths``), or a
-  stack of samples (N, J, 3, F): a list of clips, one per sample, each trimmed to its length and
-  captioned with its prompt.
+  stack of samples, MDM's (N, J, 3, F) or a batch (N, F, J, 3) as T2M-GPT saves ``pred_xyz``: a
+  list of clips, one per sample, each trimmed to its length and captioned with its prompt (a
+  batch of one is that one clip).
 """
 
 from __future__ import annotations
@@ -25,8 +26,10 @@ from .options import ReadOptions
 
 ARRAY_SUFFIXES = (".npy", ".npz")
 SUFFIXES = (".bvh",) + ARRAY_SUFFIXES
-_EXPECTED = ("joint positions (frames, joints, 3) or (frames, joints*3), MDM's (joints, 3, frames), or "
-             "HumanML3D/KIT feature vectors (frames, 263 | 251)")
+_SAMPLES = "samples (N, joints, 3, frames) as MDM's or (N, frames, joints, 3)"
+_EXPECTED = ("joint positions (frames, joints, 3) or (frames, joints*3), MDM's (joints, 3, frames), "
+             f"HumanML3D/KIT feature vectors (frames, 263 | 251), or {_SAMPLES}")
+_STACKS = ("samples", "batch")  # the layouts of several samples in one array
 
 
 TOGETHER = ("grid", "overlay")  # layouts that draw a file's samples into one output, not one each
@@ -85,11 +88,16 @@ def is_array_file(path: str | os.PathLike) -> bool:
 def motions(data: Any, read: ReadOptions, where: str) -> JointClip | Samples:
     """Clips from what a NumPy file held (see the module)."""
     found = _motion_data(data, read, where)
-    return _samples(found, read, where) if isinstance(found, Mapping) else _clip(found, read, where)
+    if isinstance(found, Mapping):
+        return _samples(found, read, where)
+    if _layout(found.shape) in _STACKS:
+        return _samples({"motion": found}, read, where, name="shape")
+    return _clip(found, read, where)
 
 
 def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarray:
-    """What of a NumPy file's content is its motion: a dict of samples (MDM's), or one array."""
+    """What of a NumPy file's content is its motion: a dict of samples (MDM's), or one array (a
+    batch of one sample: that sample)."""
     if isinstance(data, Mapping):
         if "motion" in data and read.key is None:
             return data
@@ -97,7 +105,7 @@ def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarr
     elif read.key is not None:
         raise OptionError("key", f"{where} is a single array, not an .npz archive or dict: drop --key")
     array = _numeric(data, where)
-    return {"motion": array} if array.ndim == 4 else array
+    return array[0] if _layout(array.shape) == "batch" and len(array) == 1 else array
 
 
 def count_samples(path: str | os.PathLike, read: ReadOptions) -> int | None:
@@ -111,8 +119,8 @@ def count_samples(path: str | os.PathLike, read: ReadOptions) -> int | None:
         found = _motion_data(arrays.read(path, data=False), read, os.fspath(path))
     except (InputError, OptionError):
         return None
-    shape = getattr(found.get("motion"), "shape", None) if isinstance(found, Mapping) else None
-    return shape[0] if shape is not None and _layout(shape) == "samples" and shape[0] > 0 else None
+    shape = getattr(found.get("motion") if isinstance(found, Mapping) else found, "shape", None)
+    return shape[0] if shape is not None and _layout(shape) in _STACKS and shape[0] > 0 else None
 
 
 def part_tags(count: int) -> list[str]:
@@ -144,7 +152,8 @@ def _pick(data: Mapping, key: str | None, where: str) -> Any:
 
 
 def _layout(shape: tuple[int, ...]) -> str | None:
-    """How an array of ``shape`` holds motion: "positions", "flat", "mdm", "features", "samples"."""
+    """How an array of ``shape`` holds motion: "positions", "flat", "mdm", "features", "samples"
+    (MDM's (N, J, 3, F)) or "batch" (N, F, J, 3; also where both last axes are 3)."""
     if len(shape) == 3 and shape[2] == 3:
         return "positions"
     if len(shape) == 3 and shape[1] == 3:
@@ -153,6 +162,8 @@ def _layout(shape: tuple[int, ...]) -> str | None:
         return "features"
     if len(shape) == 2 and shape[1] % 3 == 0 and shape[1] > 0:
         return "flat"
+    if len(shape) == 4 and shape[3] == 3:
+        return "batch"
     if len(shape) == 4 and shape[2] == 3:
         return "samples"
     return None
@@ -161,7 +172,7 @@ def _layout(shape: tuple[int, ...]) -> str | None:
 def _clip(array: np.ndarray, read: ReadOptions, where: str, *, caption: str | None = None,
           part: str | None = None) -> JointClip:
     layout = _layout(array.shape)
-    if layout in (None, "samples"):
+    if layout is None or layout in _STACKS:
         raise InputError(f"shape {array.shape}: expected {_EXPECTED}", where)
     if layout != "features" and read.mean is not None:
         raise OptionError("mean", f"{where} holds joint positions {array.shape}; --mean/--std de-normalise "
@@ -196,14 +207,17 @@ def _denormalised(array: np.ndarray, read: ReadOptions, where: str) -> np.ndarra
     return array * stats[1] + stats[0]
 
 
-def _samples(data: Mapping, read: ReadOptions, where: str) -> Samples:
-    """Every sample of an MDM-style dict: ``motion`` (N, J, 3, F), ``lengths`` and ``text`` optional."""
+def _samples(data: Mapping, read: ReadOptions, where: str, name: str = "'motion' has shape") -> Samples:
+    """Every sample of an MDM-style dict: ``motion`` (N, J, 3, F) or (N, F, J, 3), ``lengths`` and
+    ``text`` optional; ``name`` says in errors what the motion is."""
     motion = _numeric(data.get("motion"), where)
-    if motion.ndim != 4 or motion.shape[2] != 3 or motion.shape[0] == 0:
-        raise InputError(f"'motion' has shape {motion.shape}: expected samples (N, joints, 3, frames)", where)
-    n, frames = motion.shape[0], motion.shape[3]
+    layout = _layout(motion.shape)
+    if layout not in _STACKS or motion.shape[0] == 0:
+        raise InputError(f"{name} {motion.shape}: expected {_SAMPLES}", where)
+    stack = motion if layout == "batch" else motion.transpose(0, 3, 1, 2)  # (N, F, J, 3), a view
+    n, frames = stack.shape[:2]
     if frames == 0:
-        raise InputError(f"'motion' has shape {motion.shape}: the file holds no frames", where)
+        raise InputError(f"{name} {motion.shape}: the file holds no frames", where)
     lengths = _lengths(data.get("lengths", [frames] * n), frames, where)
     texts = list(data.get("text", [None] * n))
     if len(lengths) != n or len(texts) != n:
@@ -214,7 +228,7 @@ def _samples(data: Mapping, read: ReadOptions, where: str) -> Samples:
             raise InputError(f"has {n} samples, so --sample must be from 0 to {n - 1}, not {read.sample}", where)
         picks = [read.sample]
     tags = part_tags(n)
-    clips = [_sample(motion[i, :, :, : lengths[i]], read, where, i, texts[i], tags[i]) for i in picks]
+    clips = [_sample(stack[i, : lengths[i]], read, where, i, texts[i], tags[i]) for i in picks]
     columns = data.get("num_samples")
     valid = isinstance(columns, (int, np.integer)) and 0 < columns <= n and n % columns == 0
     return Samples(clips, int(columns) if valid else n)
@@ -232,9 +246,8 @@ def _lengths(value: Any, frames: int, where: str) -> np.ndarray:
 
 
 def _sample(motion: np.ndarray, read: ReadOptions, where: str, index: int, text: Any, part: str) -> JointClip:
-    """Sample ``index`` (J, 3, F) as a clip; what is wrong with it says which sample it is."""
+    """Sample ``index`` (F, J, 3) as a clip; what is wrong with it says which sample it is."""
     try:
-        return _clip(np.transpose(motion, (2, 0, 1)), read, where, caption=text if isinstance(text, str) else None,
-                     part=part)
+        return _clip(motion, read, where, caption=text if isinstance(text, str) else None, part=part)
     except InputError as e:
         raise InputError(f"sample {index}: {e.reason}", where) from None

@@ -423,3 +423,26 @@ def test_results_lengths_are_cut_to_the_frames_stored(tmp_path, lengths, expecte
             bvhrender.load(tmp_path / "res.npy")
     else:
         assert [len(c) for c in bvhrender.load(tmp_path / "res.npy")] == expected
+
+
+def test_a_batch_of_joint_arrays_is_its_samples(tmp_path):
+    """T2M-GPT's ``pred_xyz`` (1, F, 22, 3) is that one clip; a batch (N, F, J, 3) is N samples,
+    counted from the header as ``load`` gives them; MDM's (N, J, 3, F) stays as it was."""
+    walk = t2m_walk(12)
+    np.save(tmp_path / "pred_xyz.npy", walk[None])
+    np.save(tmp_path / "batch.npy", np.stack([walk, walk[::-1], walk]))
+    np.save(tmp_path / "wide.npy", np.zeros((1, 12, 22, 5)))
+    one = bvhrender.load(tmp_path / "pred_xyz.npy")
+    assert isinstance(one, bvhrender.JointClip)
+    np.testing.assert_array_equal(one.world_positions(), walk.astype(np.float64))
+    batch = bvhrender.load(tmp_path / "batch.npy")
+    assert isinstance(batch, bvhrender.Samples) and len(batch) == 3 and batch[1].name == "batch_01"
+    np.testing.assert_array_equal(batch[1].world_positions(), walk[::-1].astype(np.float64))
+    read = bvhrender.ReadOptions()
+    assert [readers.count_samples(tmp_path / n, read) for n in ("pred_xyz.npy", "batch.npy")] == [None, 3]
+    mdm = bvhrender.load(tmp_path / "batch.npy", sample=1)
+    np.save(tmp_path / "mdm.npy", np.stack([walk, walk[::-1]]).transpose(0, 2, 3, 1))
+    np.testing.assert_array_equal(bvhrender.load(tmp_path / "mdm.npy")[1].world_positions(), mdm.world_positions())
+    with pytest.raises(InputError, match=r"wide\.npy: shape \(1, 12, 22, 5\): expected joint positions") as info:
+        bvhrender.load(tmp_path / "wide.npy")
+    assert "'motion'" not in str(info.value)
