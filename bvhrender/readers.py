@@ -219,7 +219,7 @@ def _samples(data: Mapping, read: ReadOptions, where: str, name: str = "'motion'
     if frames == 0:
         raise InputError(f"{name} {motion.shape}: the file holds no frames", where)
     lengths = _lengths(data.get("lengths", [frames] * n), frames, where)
-    texts = list(data.get("text", [None] * n))
+    texts = _texts(data.get("text", [None] * n), n, where)
     if len(lengths) != n or len(texts) != n:
         raise InputError(f"has {n} samples but {len(lengths)} lengths and {len(texts)} texts", where)
     picks = range(n)
@@ -243,6 +243,19 @@ def _lengths(value: Any, frames: int, where: str) -> np.ndarray:
     if not whole:
         raise InputError(f"lengths must be whole numbers from 1 up, got {lengths.tolist()[:8]}", where)
     return np.minimum(lengths, frames).astype(np.int64)
+
+
+def _texts(value: Any, n: int, where: str) -> list:
+    """Each sample's prompt: ``text`` a list (or array) of them, or for a file of one sample a
+    single string (a single string for several would be counted per character)."""
+    value = value.tolist() if isinstance(value, np.ndarray) else value  # an .npz's, or a 0-d string
+    if isinstance(value, str):
+        if n != 1:
+            raise InputError(f"'text' is one string for {n} samples: expected a list of {n} prompts", where)
+        return [value]
+    if not isinstance(value, (list, tuple)):
+        raise InputError(f"'text' holds {type(value).__name__}: expected a list of {n} prompts", where)
+    return list(value)
 
 
 def _sample(motion: np.ndarray, read: ReadOptions, where: str, index: int, text: Any, part: str) -> JointClip:

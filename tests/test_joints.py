@@ -446,3 +446,14 @@ def test_a_batch_of_joint_arrays_is_its_samples(tmp_path):
     with pytest.raises(InputError, match=r"wide\.npy: shape \(1, 12, 22, 5\): expected joint positions") as info:
         bvhrender.load(tmp_path / "wide.npy")
     assert "'motion'" not in str(info.value)
+
+
+def test_a_single_string_of_text_is_one_samples_prompt(tmp_path):
+    data = mdm_results(samples=1, repetitions=1, frames=6)
+    np.save(tmp_path / "one.npy", {**data, "text": "a person jumps"})
+    assert bvhrender.load(tmp_path / "one.npy")[0].caption == "a person jumps"
+    np.savez(tmp_path / "one.npz", motion=data["motion"], text=np.array("a person jumps"))
+    assert bvhrender.load(tmp_path / "one.npz")[0].caption == "a person jumps"
+    np.save(tmp_path / "six.npy", {**mdm_results(samples=3, repetitions=2, frames=6), "text": "a person jumps"})
+    with pytest.raises(InputError, match=r"six\.npy: 'text' is one string for 6 samples: expected a list of 6"):
+        bvhrender.load(tmp_path / "six.npy")
