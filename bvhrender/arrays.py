@@ -58,14 +58,15 @@ def _header(f: BinaryIO) -> tuple[tuple[int, ...], np.dtype] | None:
     return shape, dtype
 
 
-def _read_npy(f: BinaryIO, where: str, data: bool = True) -> Any:
+def _read_npy(f: BinaryIO, where: str, data: bool = True, unpickle: bool = True) -> Any:
     """One ``.npy`` stream: its array, or for an object array the data its pickle holds; with
-    ``data=False`` a plain array's header alone, read into a stand-in (``read``)."""
+    ``data=False`` a plain array's header alone, read into a stand-in (``read``), and with
+    ``unpickle=False`` too an object array's."""
     try:
         start = f.tell()
         header = _header(f)
         dtype = None if header is None else header[1]
-        if dtype is not None and dtype.hasobject:
+        if dtype is not None and dtype.hasobject and unpickle:
             found = SafeUnpickler(f, where).load()
             return found.item() if isinstance(found, np.ndarray) and found.shape == () else found
         if header is not None and not data:
@@ -79,18 +80,20 @@ def _read_npy(f: BinaryIO, where: str, data: bool = True) -> Any:
         raise InputError(f"not a readable .npy array ({reason})", where) from None
 
 
-def read(path: str | os.PathLike, data: bool = True) -> Any:
+def read(path: str | os.PathLike, data: bool = True, key: str | None = None) -> Any:
     """The content of an ``.npy`` file (an array, or a pickled object's plain data) or of an
     ``.npz`` archive (a dict of name to array or data). ``data=False``: each plain array's data
     is left unread, a read-only stand-in of its shape and dtype in its place (no memory; a
-    pickle is read whole), enough to survey a dataset at the cost of its headers."""
+    pickle is read whole), enough to survey a dataset at the cost of its headers. ``key``: of
+    an archive only that member is read, the others are stand-ins (pickles too, so one that
+    would be refused does not refuse the member asked for)."""
     where = os.fspath(path)
     try:
         with open(path, "rb") as f:
             head = f.read(6)
             f.seek(0)
             if head.startswith(b"PK"):
-                return _read_npz(f, where, data)
+                return _read_npz(f, where, data, key)
             if head != b"\x93NUMPY":
                 raise InputError("not a NumPy .npy or .npz file", where)
             return _read_npy(f, where, data)
@@ -98,15 +101,17 @@ def read(path: str | os.PathLike, data: bool = True) -> Any:
         raise InputError(f"cannot read: {e.strerror}", where) from None
 
 
-def _read_npz(f: BinaryIO, where: str, data: bool = True) -> dict[str, Any]:
+def _read_npz(f: BinaryIO, where: str, data: bool = True, key: str | None = None) -> dict[str, Any]:
     try:
         with zipfile.ZipFile(f) as archive:
             out = {}
             for member in archive.namelist():
                 if member.endswith(".npy"):
+                    name = member[:-4]
+                    wanted = key is None or name == key
                     with archive.open(member) as m:  # a header is read from the stream, an array from its bytes
-                        stream = io.BytesIO(m.read()) if data else m
-                        out[member[:-4]] = _read_npy(stream, f"{where}[{member[:-4]}]", data)
+                        stream = io.BytesIO(m.read()) if data and wanted else m
+                        out[name] = _read_npy(stream, f"{where}[{name}]", data and wanted, wanted)
             return out
     except InputError:
         raise

@@ -55,7 +55,7 @@ def load(path: str | os.PathLike, read: ReadOptions | None = None, **fields: Any
     read = (read or ReadOptions()).replace(**fields)
     if not is_array_file(path):
         return read_bvh(path, read)
-    found = motions(arrays.read(path), read, os.fspath(path))
+    found = motions(arrays.read(path, key=read.key), read, os.fspath(path))
     if read.sample is None:
         return found
     if not isinstance(found, Samples):
@@ -116,7 +116,7 @@ def count_samples(path: str | os.PathLike, read: ReadOptions) -> int | None:
     if read.sample is not None or not is_array_file(path):
         return None
     try:
-        found = _motion_data(arrays.read(path, data=False), read, os.fspath(path))
+        found = _motion_data(arrays.read(path, data=False, key=read.key), read, os.fspath(path))
     except (InputError, OptionError):
         return None
     shape = getattr(found.get("motion") if isinstance(found, Mapping) else found, "shape", None)

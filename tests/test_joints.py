@@ -457,3 +457,26 @@ def test_a_single_string_of_text_is_one_samples_prompt(tmp_path):
     np.save(tmp_path / "six.npy", {**mdm_results(samples=3, repetitions=2, frames=6), "text": "a person jumps"})
     with pytest.raises(InputError, match=r"six\.npy: 'text' is one string for 6 samples: expected a list of 6"):
         bvhrender.load(tmp_path / "six.npy")
+
+
+def test_a_key_reads_only_its_member_of_an_archive_with_a_refused_pickle(tmp_path):
+    """The other members are not unpickled at all: a pickle that would run code runs nothing,
+    and is still refused when no key passes it by."""
+    victim = tmp_path / "pwned.txt"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(victim), "w"))
+
+    path = tmp_path / "eval.npz"
+    np.savez(path, pred_xyz=t2m_walk(8)[None], meta=np.array([Payload()], dtype=object), allow_pickle=True)
+    clip = bvhrender.load(path, key="pred_xyz")
+    assert isinstance(clip, bvhrender.JointClip) and len(clip) == 8
+    assert readers.count_samples(path, bvhrender.ReadOptions(key="pred_xyz")) is None
+    with pytest.raises(InputError, match=r"has no array 'motion' \(it holds pred_xyz \(1, 8, 22, 3\), meta \(1,\)\)"):
+        bvhrender.load(path, key="motion")
+    with pytest.raises(InputError, match=r"eval\.npz\[meta\]: refused to unpickle"):
+        bvhrender.load(path)
+    with pytest.raises(InputError, match=r"refused to unpickle"):
+        bvhrender.load(path, key="meta")
+    assert not victim.exists()
