@@ -52,6 +52,8 @@ class JointClip(Motion):
                          part=self.part, rig_reason=self.rig_reason, fps_reason=self.fps_reason)
 
 
+IN_MEMORY = "<array>"  # what errors call positions that came from no file (the clip's source stays "<string>")
+POSITION_LAYOUTS = "joint positions (frames, joints, 3), (frames, joints*3) or MDM's (joints, 3, frames)"
 MAX_REACH = 1e15  # float64 steps an eighth of a unit here: farther out a figure is drawn coarse, then as a point
 MAX_SPAN = 1e9  # as BVH's values: a motion larger than this is corrupt, and its squares overflow
 
@@ -85,22 +87,45 @@ def check_positions(positions: np.ndarray, where: str) -> None:
                          "at most 1e9)", where)
 
 
+def layout(shape: tuple[int, ...]) -> str | None:
+    """How an array of ``shape`` holds joint positions: "positions" (F, J, 3), "mdm" (J, 3, F),
+    "flat" (F, J*3), or None."""
+    if len(shape) == 3 and shape[2] == 3:
+        return "positions"
+    if len(shape) == 3 and shape[1] == 3:
+        return "mdm"
+    if len(shape) == 2 and shape[1] % 3 == 0 and shape[1] > 0:
+        return "flat"
+    return None
+
+
+def as_positions(array: np.ndarray, where: str) -> np.ndarray:
+    """Positions (F, J, 3) of joint positions in any ``layout`` (a view where one will do)."""
+    array = np.asarray(array, np.float64)
+    found = layout(array.shape)
+    if found is None:
+        raise InputError(f"shape {array.shape}: expected {POSITION_LAYOUTS}", where)
+    if found == "mdm":
+        return np.transpose(array, (2, 0, 1))
+    return array.reshape(len(array), -1, 3) if found == "flat" else array
+
+
 def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, fps: float | None = None,
          names: Sequence[str] | None = None, source: str = "<string>", caption: str | None = None,
          part: str | None = None) -> JointClip:
-    """A ``JointClip`` of positions (F, J, 3): ``skeleton`` a preset name, a rig file, a ``Rig``
-    or None (the one preset with J joints); ``fps`` the capture's rate (default the preset's
-    dataset rate, else 30); ``names`` replace the rig's joint names."""
-    positions = np.asarray(positions, np.float64)
-    if positions.ndim != 3 or positions.shape[2] != 3:
-        raise InputError(f"shape {positions.shape}: expected joint positions (frames, joints, 3)", source)
-    check_positions(positions, source)
+    """A ``JointClip`` of joint positions in any ``layout``: ``skeleton`` a preset name, a rig
+    file, a ``Rig`` or None (the one preset with J joints); ``fps`` the capture's rate (default
+    the preset's dataset rate, else 30); ``names`` replace the rig's joint names. Errors name
+    ``source``, or ``<array>`` for positions from no file."""
+    where = IN_MEMORY if source == "<string>" else source
+    positions = as_positions(positions, where)
+    check_positions(positions, where)
     if isinstance(skeleton, skeletons.Rig):
         rig, reason = skeleton, "given"
         if len(rig) != positions.shape[1]:
-            raise InputError(f"has {positions.shape[1]} joints but the skeleton {rig.name!r} has {len(rig)}", source)
+            raise InputError(f"has {positions.shape[1]} joints but the skeleton {rig.name!r} has {len(rig)}", where)
     else:
-        rig, reason = skeletons.choose(positions.shape[1], skeleton, source)
+        rig, reason = skeletons.choose(positions.shape[1], skeleton, where)
     joint_names = tuple(rig.names if names is None else names)
     if len(joint_names) != len(rig) or not all(isinstance(n, str) for n in joint_names):
         raise OptionError("names", f"must be {len(rig)} strings, one per joint")
@@ -119,7 +144,8 @@ def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, 
 
 def from_joints(positions: np.ndarray, skeleton: str | None = None, fps: float | None = None,
                 names: Sequence[str] | None = None) -> JointClip:
-    """Wrap an in-memory array of joint positions (F, J, 3) as a clip: ``skeleton`` a preset
-    (``t2m``/``humanml3d``, ``kit``, ``smpl``, ``h36m``) or a rig.json path (default: the preset
-    with J joints), ``fps`` the motion's rate (default the dataset's), ``names`` own joint names."""
+    """Wrap an in-memory array of joint positions (F, J, 3), (F, J*3) or MDM's (J, 3, F), as a
+    file of them is read, as a clip: ``skeleton`` a preset (``t2m``/``humanml3d``, ``kit``,
+    ``smpl``, ``h36m``) or a rig.json path (default: the preset with J joints), ``fps`` the
+    motion's rate (default the dataset's), ``names`` own joint names. Errors name ``<array>``."""
     return make(positions, skeleton=skeleton, fps=fps, names=names)

@@ -27,8 +27,7 @@ from .options import ReadOptions
 ARRAY_SUFFIXES = (".npy", ".npz")
 SUFFIXES = (".bvh",) + ARRAY_SUFFIXES
 _SAMPLES = "samples (N, joints, 3, frames) as MDM's or (N, frames, joints, 3)"
-_EXPECTED = ("joint positions (frames, joints, 3) or (frames, joints*3), MDM's (joints, 3, frames), "
-             f"HumanML3D/KIT feature vectors (frames, 263 | 251), or {_SAMPLES}")
+_EXPECTED = f"{joints.POSITION_LAYOUTS}, HumanML3D/KIT feature vectors (frames, 263 | 251), or {_SAMPLES}"
 _STACKS = ("samples", "batch")  # the layouts of several samples in one array
 
 
@@ -154,19 +153,13 @@ def _pick(data: Mapping, key: str | None, where: str) -> Any:
 def _layout(shape: tuple[int, ...]) -> str | None:
     """How an array of ``shape`` holds motion: "positions", "flat", "mdm", "features", "samples"
     (MDM's (N, J, 3, F)) or "batch" (N, F, J, 3; also where both last axes are 3)."""
-    if len(shape) == 3 and shape[2] == 3:
-        return "positions"
-    if len(shape) == 3 and shape[1] == 3:
-        return "mdm"
-    if len(shape) == 2 and features.joints_of(shape[1]):
+    if len(shape) == 2 and features.joints_of(shape[1]):  # (263 and 251 are no multiple of 3: never "flat")
         return "features"
-    if len(shape) == 2 and shape[1] % 3 == 0 and shape[1] > 0:
-        return "flat"
     if len(shape) == 4 and shape[3] == 3:
         return "batch"
     if len(shape) == 4 and shape[2] == 3:
         return "samples"
-    return None
+    return joints.layout(shape)
 
 
 def _clip(array: np.ndarray, read: ReadOptions, where: str, *, caption: str | None = None,
@@ -179,14 +172,8 @@ def _clip(array: np.ndarray, read: ReadOptions, where: str, *, caption: str | No
                                   "feature vectors only")
     if layout == "features":
         joints.check_frames(array, where)  # what the file holds, not what it decodes to
-        positions = features.decode(_denormalised(array, read, where))
-    elif layout == "mdm":
-        positions = np.transpose(array, (2, 0, 1))
-    elif layout == "flat":
-        positions = array.reshape(len(array), -1, 3)
-    else:
-        positions = array
-    return joints.make(positions, skeleton=read.skeleton, fps=read.input_fps, source=where, caption=caption,
+        array = features.decode(_denormalised(array, read, where))
+    return joints.make(array, skeleton=read.skeleton, fps=read.input_fps, source=where, caption=caption,
                        part=part)
 
 

@@ -480,3 +480,16 @@ def test_a_key_reads_only_its_member_of_an_archive_with_a_refused_pickle(tmp_pat
     with pytest.raises(InputError, match=r"refused to unpickle"):
         bvhrender.load(path, key="meta")
     assert not victim.exists()
+
+
+def test_from_joints_takes_the_layouts_a_file_does_and_names_the_array_in_errors():
+    walk = t2m_walk(8)
+    for layout in (walk.reshape(8, -1), walk.transpose(1, 2, 0)):
+        np.testing.assert_array_equal(bvhrender.from_joints(layout).world_positions(), walk.astype(np.float64))
+    with pytest.raises(InputError, match=r"^<array>: shape \(8, 5\): expected joint positions \(frames, joints, 3\), "
+                                         r"\(frames, joints\*3\) or MDM's \(joints, 3, frames\)$"):
+        bvhrender.from_joints(np.zeros((8, 5)))
+    walk[2, 3] = np.nan
+    with pytest.raises(InputError, match=r"^<array>: shape \(8, 22, 3\): NaN or infinite values in 1 frame \(2\)$"):
+        bvhrender.from_joints(walk)
+    assert bvhrender.from_joints(t2m_walk(8)).name == "clip"
