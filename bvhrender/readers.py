@@ -4,8 +4,9 @@
 - ``.npy`` / ``.npz`` joint positions (F, J, 3) or (F, J*3), MDM's per-sample (J, 3, F), or
   HumanML3D/KIT feature vectors (F, 263 | 251): a ``JointClip``.
 - MDM's ``results.npy`` (a pickled dict with ``motion`` (N, J, 3, F), ``text``, ``lengths``), or a
-  stack of samples (N, J, 3, F): a list of clips, one per sample, each trimmed to its length and
-  captioned with its prompt.
+  stack of samples, MDM's (N, J, 3, F) or a batch (N, F, J, 3) as T2M-GPT saves ``pred_xyz``: a
+  list of clips, one per sample, each trimmed to its length and captioned with its prompt (a
+  batch of one is that one clip).
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ from .options import ReadOptions
 
 ARRAY_SUFFIXES = (".npy", ".npz")
 SUFFIXES = (".bvh",) + ARRAY_SUFFIXES
-_EXPECTED = ("joint positions (frames, joints, 3) or (frames, joints*3), MDM's (joints, 3, frames), or "
-             "HumanML3D/KIT feature vectors (frames, 263 | 251)")
+_SAMPLES = "samples (N, joints, 3, frames) as MDM's or (N, frames, joints, 3)"
+_EXPECTED = f"{joints.POSITION_LAYOUTS}, HumanML3D/KIT feature vectors (frames, 263 | 251), or {_SAMPLES}"
+_STACKS = ("samples", "batch")  # the layouts of several samples in one array
 
 
 TOGETHER = ("grid", "overlay")  # layouts that draw a file's samples into one output, not one each
@@ -52,7 +54,7 @@ def load(path: str | os.PathLike, read: ReadOptions | None = None, **fields: Any
     read = (read or ReadOptions()).replace(**fields)
     if not is_array_file(path):
         return read_bvh(path, read)
-    found = motions(arrays.read(path), read, os.fspath(path))
+    found = motions(arrays.read(path, key=read.key), read, os.fspath(path))
     if read.sample is None:
         return found
     if not isinstance(found, Samples):
@@ -85,11 +87,16 @@ def is_array_file(path: str | os.PathLike) -> bool:
 def motions(data: Any, read: ReadOptions, where: str) -> JointClip | Samples:
     """Clips from what a NumPy file held (see the module)."""
     found = _motion_data(data, read, where)
-    return _samples(found, read, where) if isinstance(found, Mapping) else _clip(found, read, where)
+    if isinstance(found, Mapping):
+        return _samples(found, read, where)
+    if _layout(found.shape) in _STACKS:
+        return _samples({"motion": found}, read, where, name="shape")
+    return _clip(found, read, where)
 
 
 def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarray:
-    """What of a NumPy file's content is its motion: a dict of samples (MDM's), or one array."""
+    """What of a NumPy file's content is its motion: a dict of samples (MDM's), or one array (a
+    batch of one sample: that sample)."""
     if isinstance(data, Mapping):
         if "motion" in data and read.key is None:
             return data
@@ -97,7 +104,7 @@ def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarr
     elif read.key is not None:
         raise OptionError("key", f"{where} is a single array, not an .npz archive or dict: drop --key")
     array = _numeric(data, where)
-    return {"motion": array} if array.ndim == 4 else array
+    return array[0] if _layout(array.shape) == "batch" and len(array) == 1 else array
 
 
 def count_samples(path: str | os.PathLike, read: ReadOptions) -> int | None:
@@ -108,11 +115,11 @@ def count_samples(path: str | os.PathLike, read: ReadOptions) -> int | None:
     if read.sample is not None or not is_array_file(path):
         return None
     try:
-        found = _motion_data(arrays.read(path, data=False), read, os.fspath(path))
+        found = _motion_data(arrays.read(path, data=False, key=read.key), read, os.fspath(path))
     except (InputError, OptionError):
         return None
-    shape = getattr(found.get("motion"), "shape", None) if isinstance(found, Mapping) else None
-    return shape[0] if shape is not None and _layout(shape) == "samples" and shape[0] > 0 else None
+    shape = getattr(found.get("motion") if isinstance(found, Mapping) else found, "shape", None)
+    return shape[0] if shape is not None and _layout(shape) in _STACKS and shape[0] > 0 else None
 
 
 def part_tags(count: int) -> list[str]:
@@ -144,37 +151,29 @@ def _pick(data: Mapping, key: str | None, where: str) -> Any:
 
 
 def _layout(shape: tuple[int, ...]) -> str | None:
-    """How an array of ``shape`` holds motion: "positions", "flat", "mdm", "features", "samples"."""
-    if len(shape) == 3 and shape[2] == 3:
-        return "positions"
-    if len(shape) == 3 and shape[1] == 3:
-        return "mdm"
-    if len(shape) == 2 and features.joints_of(shape[1]):
+    """How an array of ``shape`` holds motion: "positions", "flat", "mdm", "features", "samples"
+    (MDM's (N, J, 3, F)) or "batch" (N, F, J, 3; also where both last axes are 3)."""
+    if len(shape) == 2 and features.joints_of(shape[1]):  # (263 and 251 are no multiple of 3: never "flat")
         return "features"
-    if len(shape) == 2 and shape[1] % 3 == 0 and shape[1] > 0:
-        return "flat"
+    if len(shape) == 4 and shape[3] == 3:
+        return "batch"
     if len(shape) == 4 and shape[2] == 3:
         return "samples"
-    return None
+    return joints.layout(shape)
 
 
 def _clip(array: np.ndarray, read: ReadOptions, where: str, *, caption: str | None = None,
           part: str | None = None) -> JointClip:
     layout = _layout(array.shape)
-    if layout in (None, "samples"):
+    if layout is None or layout in _STACKS:
         raise InputError(f"shape {array.shape}: expected {_EXPECTED}", where)
     if layout != "features" and read.mean is not None:
         raise OptionError("mean", f"{where} holds joint positions {array.shape}; --mean/--std de-normalise "
                                   "feature vectors only")
     if layout == "features":
-        positions = features.decode(_denormalised(array, read, where))
-    elif layout == "mdm":
-        positions = np.transpose(array, (2, 0, 1))
-    elif layout == "flat":
-        positions = array.reshape(len(array), -1, 3)
-    else:
-        positions = array
-    return joints.make(positions, skeleton=read.skeleton, fps=read.input_fps, source=where, caption=caption,
+        joints.check_frames(array, where)  # what the file holds, not what it decodes to
+        array = features.decode(_denormalised(array, read, where))
+    return joints.make(array, skeleton=read.skeleton, fps=read.input_fps, source=where, caption=caption,
                        part=part)
 
 
@@ -186,35 +185,69 @@ def _denormalised(array: np.ndarray, read: ReadOptions, where: str) -> np.ndarra
     stats = []
     for path in (read.mean, read.std):
         value = arrays.read(path)
-        if not isinstance(value, np.ndarray) or value.dtype.kind not in "fiu" or value.shape != (width,):
+        if (not isinstance(value, np.ndarray) or value.dtype.kind not in "fiu" or value.shape != (width,)
+                or not (np.abs(value) <= joints.MAX_REACH).all()):  # NaN too, so the decode warns of nothing
             shape = getattr(value, "shape", type(value).__name__)
-            raise InputError(f"shape {shape}: expected ({width},) to match the features of {where}", path)
+            raise InputError(f"shape {shape}: expected ({width},) numbers within ±1e15 to match "
+                             f"the features of {where}", path)
         stats.append(value.astype(np.float64))
     return array * stats[1] + stats[0]
 
 
-def _samples(data: Mapping, read: ReadOptions, where: str) -> Samples:
-    """Every sample of an MDM-style dict: ``motion`` (N, J, 3, F), ``lengths`` and ``text`` optional."""
+def _samples(data: Mapping, read: ReadOptions, where: str, name: str = "'motion' has shape") -> Samples:
+    """Every sample of an MDM-style dict: ``motion`` (N, J, 3, F) or (N, F, J, 3), ``lengths`` and
+    ``text`` optional; ``name`` says in errors what the motion is."""
     motion = _numeric(data.get("motion"), where)
-    if motion.ndim != 4 or motion.shape[2] != 3 or motion.shape[0] == 0:
-        raise InputError(f"'motion' has shape {motion.shape}: expected samples (N, joints, 3, frames)", where)
-    n, frames = motion.shape[0], motion.shape[3]
-    lengths = np.asarray(data.get("lengths", [frames] * n)).reshape(-1)
-    texts = list(data.get("text", [None] * n))
+    layout = _layout(motion.shape)
+    if layout not in _STACKS or motion.shape[0] == 0:
+        raise InputError(f"{name} {motion.shape}: expected {_SAMPLES}", where)
+    stack = motion if layout == "batch" else motion.transpose(0, 3, 1, 2)  # (N, F, J, 3), a view
+    n, frames = stack.shape[:2]
+    if frames == 0:
+        raise InputError(f"{name} {motion.shape}: the file holds no frames", where)
+    lengths = _lengths(data.get("lengths", [frames] * n), frames, where)
+    texts = _texts(data.get("text", [None] * n), n, where)
     if len(lengths) != n or len(texts) != n:
         raise InputError(f"has {n} samples but {len(lengths)} lengths and {len(texts)} texts", where)
-    if lengths.dtype.kind not in "iu" or (lengths < 1).any() or (lengths > frames).any():
-        raise InputError(f"lengths must be whole numbers from 1 to {frames} (the frames stored), got "
-                         f"{lengths.tolist()[:8]}", where)
     picks = range(n)
     if read.sample is not None:
         if read.sample >= n:
             raise InputError(f"has {n} samples, so --sample must be from 0 to {n - 1}, not {read.sample}", where)
         picks = [read.sample]
     tags = part_tags(n)
-    clips = [_clip(np.transpose(motion[i, :, :, : int(lengths[i])], (2, 0, 1)), read, where,
-                   caption=texts[i] if isinstance(texts[i], str) else None, part=tags[i])
-             for i in picks]
+    clips = [_sample(stack[i, : lengths[i]], read, where, i, texts[i], tags[i]) for i in picks]
     columns = data.get("num_samples")
     valid = isinstance(columns, (int, np.integer)) and 0 < columns <= n and n % columns == 0
     return Samples(clips, int(columns) if valid else n)
+
+
+def _lengths(value: Any, frames: int, where: str) -> np.ndarray:
+    """Each sample's frame count: whole numbers (floats too, as some forks save them) from 1 up,
+    cut to the ``frames`` stored, as MDM's own ``motion[..., :length]`` cuts them."""
+    lengths = np.asarray(value).reshape(-1)
+    whole = lengths.dtype.kind in "iuf" and (np.isfinite(lengths) & (lengths == np.floor(lengths))
+                                             & (lengths >= 1)).all()
+    if not whole:
+        raise InputError(f"lengths must be whole numbers from 1 up, got {lengths.tolist()[:8]}", where)
+    return np.minimum(lengths, frames).astype(np.int64)
+
+
+def _texts(value: Any, n: int, where: str) -> list:
+    """Each sample's prompt: ``text`` a list (or array) of them, or for a file of one sample a
+    single string (a single string for several would be counted per character)."""
+    value = value.tolist() if isinstance(value, np.ndarray) else value  # an .npz's, or a 0-d string
+    if isinstance(value, str):
+        if n != 1:
+            raise InputError(f"'text' is one string for {n} samples: expected a list of {n} prompts", where)
+        return [value]
+    if not isinstance(value, (list, tuple)):
+        raise InputError(f"'text' holds {type(value).__name__}: expected a list of {n} prompts", where)
+    return list(value)
+
+
+def _sample(motion: np.ndarray, read: ReadOptions, where: str, index: int, text: Any, part: str) -> JointClip:
+    """Sample ``index`` (F, J, 3) as a clip; what is wrong with it says which sample it is."""
+    try:
+        return _clip(motion, read, where, caption=text if isinstance(text, str) else None, part=part)
+    except InputError as e:
+        raise InputError(f"sample {index}: {e.reason}", where) from None

@@ -362,3 +362,134 @@ def test_malformed_numpy_files_are_one_line_errors(tmp_path, name, data, message
     else:
         path.write_bytes(data)
     assert_one_line_error(run_bvhrender("info", path), f"{path}: {message}")
+
+
+@pytest.mark.parametrize("name, array, message", [
+    ("far.npy", lambda: t2m_walk(30).astype(np.float64) * 1e300,
+     "shape (30, 22, 3): 1.7e+300 is out of range (joint arrays' values must be within ±1e15)"),
+    ("huge.npy", lambda: t2m_walk(30).astype(np.float64) * 1e10,
+     "shape (30, 22, 3): the joints span 1.755e+10 units (joint positions may span at most 1e9)"),
+    ("inf.npy", lambda: np.full((10, 263), np.inf, np.float32),
+     "shape (10, 263): NaN or infinite values in 10 frames (0, 1, 2, 3, 4, ...)"),
+])
+def test_numbers_too_large_to_draw_are_one_line_errors_without_warnings(tmp_path, name, array, message):
+    """Overflow is said of the file, in one line: no NumPy warning before it, no internal error."""
+    path = tmp_path / name
+    np.save(path, array())
+    assert_one_line_error(run_bvhrender("info", path), f"{path}: {message}")
+
+
+def test_a_motion_far_from_the_origin_is_drawn_as_at_it(tmp_path):
+    walk = t2m_walk(6).astype(np.float64)
+    np.save(tmp_path / "near.npy", walk)
+    np.save(tmp_path / "far.npy", walk + 1e12)
+    near, far = (next(bvhrender.frames(str(tmp_path / n), width=64, height=48)) for n in ("near.npy", "far.npy"))
+    assert np.abs(near.astype(int) - far.astype(int)).max() < 40
+
+
+def test_feature_vectors_are_checked_as_the_file_holds_them(tmp_path):
+    feats = np.zeros((101, 263))
+    feats[5, 7] = np.nan
+    np.save(tmp_path / "gen.npy", feats)
+    np.save(tmp_path / "empty.npy", np.zeros((0, 263)))
+    with pytest.raises(InputError, match=r"gen\.npy: shape \(101, 263\): NaN or infinite values in 1 frame \(5\)$"):
+        bvhrender.load(tmp_path / "gen.npy")
+    with pytest.raises(InputError, match=r"empty\.npy: shape \(0, 263\): no frames$"):
+        bvhrender.load(tmp_path / "empty.npy")
+
+
+def test_a_bad_sample_of_a_results_file_is_named(tmp_path):
+    data = mdm_results(samples=3, repetitions=2, frames=40)
+    data["motion"][3, 5, 1, 10] = np.nan
+    np.save(tmp_path / "res.npy", data)
+    result = run_bvhrender("info", tmp_path / "res.npy")
+    assert_one_line_error(result, "res.npy: sample 3: shape (40, 22, 3): NaN or infinite values in 1 frame (10)")
+    np.save(tmp_path / "none.npy", {**data, "motion": data["motion"][..., :0]})
+    with pytest.raises(InputError, match=r"'motion' has shape \(6, 22, 3, 0\): the file holds no frames$"):
+        bvhrender.load(tmp_path / "none.npy")
+
+
+@pytest.mark.parametrize("lengths, expected", [
+    (np.array([40, 38]), [30, 30]),  # longer than the frames stored: cut to them, as MDM's slice cuts
+    (np.float32([28, 26]), [28, 26]),  # whole-valued floats, as some forks save them
+    (np.float32([28, 26.5]), r"lengths must be whole numbers from 1 up, got \[28.0, 26.5\]"),
+    (np.array([0, 3]), r"lengths must be whole numbers from 1 up, got \[0, 3\]"),
+    (np.array([np.inf, np.nan]), r"lengths must be whole numbers from 1 up, got \[inf, nan\]"),
+])
+def test_results_lengths_are_cut_to_the_frames_stored(tmp_path, lengths, expected):
+    np.save(tmp_path / "res.npy", {**mdm_results(samples=1, repetitions=2, frames=30), "lengths": lengths})
+    if isinstance(expected, str):
+        with pytest.raises(InputError, match=expected):
+            bvhrender.load(tmp_path / "res.npy")
+    else:
+        assert [len(c) for c in bvhrender.load(tmp_path / "res.npy")] == expected
+
+
+def test_a_batch_of_joint_arrays_is_its_samples(tmp_path):
+    """T2M-GPT's ``pred_xyz`` (1, F, 22, 3) is that one clip; a batch (N, F, J, 3) is N samples,
+    counted from the header as ``load`` gives them; MDM's (N, J, 3, F) stays as it was."""
+    walk = t2m_walk(12)
+    np.save(tmp_path / "pred_xyz.npy", walk[None])
+    np.save(tmp_path / "batch.npy", np.stack([walk, walk[::-1], walk]))
+    np.save(tmp_path / "wide.npy", np.zeros((1, 12, 22, 5)))
+    one = bvhrender.load(tmp_path / "pred_xyz.npy")
+    assert isinstance(one, bvhrender.JointClip)
+    np.testing.assert_array_equal(one.world_positions(), walk.astype(np.float64))
+    batch = bvhrender.load(tmp_path / "batch.npy")
+    assert isinstance(batch, bvhrender.Samples) and len(batch) == 3 and batch[1].name == "batch_01"
+    np.testing.assert_array_equal(batch[1].world_positions(), walk[::-1].astype(np.float64))
+    read = bvhrender.ReadOptions()
+    assert [readers.count_samples(tmp_path / n, read) for n in ("pred_xyz.npy", "batch.npy")] == [None, 3]
+    mdm = bvhrender.load(tmp_path / "batch.npy", sample=1)
+    np.save(tmp_path / "mdm.npy", np.stack([walk, walk[::-1]]).transpose(0, 2, 3, 1))
+    np.testing.assert_array_equal(bvhrender.load(tmp_path / "mdm.npy")[1].world_positions(), mdm.world_positions())
+    with pytest.raises(InputError, match=r"wide\.npy: shape \(1, 12, 22, 5\): expected joint positions") as info:
+        bvhrender.load(tmp_path / "wide.npy")
+    assert "'motion'" not in str(info.value)
+
+
+def test_a_single_string_of_text_is_one_samples_prompt(tmp_path):
+    data = mdm_results(samples=1, repetitions=1, frames=6)
+    np.save(tmp_path / "one.npy", {**data, "text": "a person jumps"})
+    assert bvhrender.load(tmp_path / "one.npy")[0].caption == "a person jumps"
+    np.savez(tmp_path / "one.npz", motion=data["motion"], text=np.array("a person jumps"))
+    assert bvhrender.load(tmp_path / "one.npz")[0].caption == "a person jumps"
+    np.save(tmp_path / "six.npy", {**mdm_results(samples=3, repetitions=2, frames=6), "text": "a person jumps"})
+    with pytest.raises(InputError, match=r"six\.npy: 'text' is one string for 6 samples: expected a list of 6"):
+        bvhrender.load(tmp_path / "six.npy")
+
+
+def test_a_key_reads_only_its_member_of_an_archive_with_a_refused_pickle(tmp_path):
+    """The other members are not unpickled at all: a pickle that would run code runs nothing,
+    and is still refused when no key passes it by."""
+    victim = tmp_path / "pwned.txt"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(victim), "w"))
+
+    path = tmp_path / "eval.npz"
+    np.savez(path, pred_xyz=t2m_walk(8)[None], meta=np.array([Payload()], dtype=object), allow_pickle=True)
+    clip = bvhrender.load(path, key="pred_xyz")
+    assert isinstance(clip, bvhrender.JointClip) and len(clip) == 8
+    assert readers.count_samples(path, bvhrender.ReadOptions(key="pred_xyz")) is None
+    with pytest.raises(InputError, match=r"has no array 'motion' \(it holds pred_xyz \(1, 8, 22, 3\), meta \(1,\)\)"):
+        bvhrender.load(path, key="motion")
+    with pytest.raises(InputError, match=r"eval\.npz\[meta\]: refused to unpickle"):
+        bvhrender.load(path)
+    with pytest.raises(InputError, match=r"refused to unpickle"):
+        bvhrender.load(path, key="meta")
+    assert not victim.exists()
+
+
+def test_from_joints_takes_the_layouts_a_file_does_and_names_the_array_in_errors():
+    walk = t2m_walk(8)
+    for layout in (walk.reshape(8, -1), walk.transpose(1, 2, 0)):
+        np.testing.assert_array_equal(bvhrender.from_joints(layout).world_positions(), walk.astype(np.float64))
+    with pytest.raises(InputError, match=r"^<array>: shape \(8, 5\): expected joint positions \(frames, joints, 3\), "
+                                         r"\(frames, joints\*3\) or MDM's \(joints, 3, frames\)$"):
+        bvhrender.from_joints(np.zeros((8, 5)))
+    walk[2, 3] = np.nan
+    with pytest.raises(InputError, match=r"^<array>: shape \(8, 22, 3\): NaN or infinite values in 1 frame \(2\)$"):
+        bvhrender.from_joints(walk)
+    assert bvhrender.from_joints(t2m_walk(8)).name == "clip"
