@@ -18,7 +18,7 @@ import numpy as np
 
 from . import camera, skeletons
 from .errors import OptionError
-from .joints import make
+from .joints import IN_MEMORY, as_positions, make
 from .options import RenderOptions
 from .pipeline import RenderStats, render
 
@@ -64,8 +64,7 @@ def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequen
     colour. ``options``: any ``RenderOptions`` field, to go beyond the original
     (``style="bones"``, ``label=True``).
     """
-    data = np.asarray(joints, np.float64)
-    data = data.reshape(len(data), -1, 3) if data.ndim == 2 else data
+    data = as_positions(joints, IN_MEMORY)
     if dataset in _FLIPPED:
         data = -data
     width, height = (2 * max(8, round(DPI * float(s) / 2)) for s in figsize)  # even, as H.264 needs

@@ -65,7 +65,7 @@ def _slid(clip: bvhrender.Clip, per_frame: float) -> np.ndarray:
                                   "cmu_mb_12_03_motionbuilder"])
 def test_feet_made_to_slide_5cm_a_frame_skate_at_least_ten_times_more(name):
     clip = _walk(name)
-    up = contacts.UP[clip.up_axis()]
+    up = clip.up_vector()
     limits = contacts.thresholds(clip.figure_height())
     five_cm = limits.contact  # the contact height is 5 cm in these files' units
     assert limits.units is not None or name.startswith("cmu_mb")
