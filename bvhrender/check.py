@@ -31,7 +31,7 @@ import numpy as np
 from . import dataset, files, golden, imagediff
 from .dataset import DEFAULT_GLOB
 from .errors import BVHRenderError, RenderError
-from .gl import Renderer
+from .gl import Renderer, lent
 from .golden import Settings, frame_file
 from .readers import load
 from .scene import Scene
@@ -128,7 +128,7 @@ def run(
     inside ``golden_root``. ``explicit``: the names of the settings given on purpose, which
     replace the stored ones. One GL context draws every clip."""
     jobs = _jobs(Path(clips_path), Path(golden_root), Path(failures), pattern)
-    with Renderer(given.options.width, given.options.height, device=device) as renderer:
+    with lent(device=device) as renderer:
         return [_check_clip(job, given, explicit, update, renderer) for job in jobs]
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from . import figure, files
 from .errors import OptionError
 from .frame import BodyPose, Frame, Tile
-from .gl import Renderer
+from .gl import Renderer, lent
 from .motion import Motion
 from .options import ReadOptions, RenderOptions, Time, build, parse_color
 from .readers import load_one
@@ -105,11 +105,6 @@ def _draw(scene: Scene, picks: list[int], fade: str, renderer: Renderer | None, 
     centre = cam.target - scene.upv * (cam.target @ scene.upv - view.stage.ground)
     frame = Frame(picks[-1], o.width, o.height, o.msaa,
                   (Tile(view.viewport, cam, drawn, tuple(centre), view.fade, view.stage, _bodies(scene, chunk, fade)),))
-    own = renderer is None
-    r = Renderer(o.width, o.height, o.msaa, device=device) if own else renderer
-    try:
+    with lent(renderer, device) as r:
         r.draw(frame)
         return r.rgb()
-    finally:
-        if own:
-            r.release()

@@ -19,7 +19,7 @@ import numpy as np
 from . import audio, signals
 from .encode import GIF_MAX_FPS, Output, frame_rate, open_sink
 from .errors import OptionError, OutputError
-from .gl import Renderer
+from .gl import Renderer, shared
 from .motion import Motion
 from .options import ReadOptions, RenderOptions, build
 from .readers import TOGETHER, Samples, load
@@ -57,12 +57,12 @@ class RenderStats:
         return self.frames / self.seconds if self.seconds > 0 else 0.0
 
 
-def _renderer(renderer: Renderer | None, options: RenderOptions, device: int | None) -> tuple[Renderer, bool]:
-    """The renderer to draw with, sized (so a bad ``msaa`` fails now), and whether it is ours."""
-    if renderer is None:
-        return Renderer(options.width, options.height, options.msaa, device=device), True
-    renderer.resize(options.width, options.height, options.msaa)
-    return renderer, False
+def _renderer(renderer: Renderer | None, options: RenderOptions, device: int | None) -> Renderer:
+    """The renderer to draw with (the thread's kept one, ``gl.shared``, when none is given),
+    sized, so a bad ``msaa`` fails now."""
+    r = shared(device) if renderer is None else renderer
+    r.resize(options.width, options.height, options.msaa)
+    return r
 
 
 def frames(
@@ -85,21 +85,19 @@ def frames(
     options, read = build(options, read, fields)
     scene = Scene(load_all(clips, read), options)
     order = scene.check_indices(indices) if indices is not None else None
-    r, own = _renderer(renderer, options, device)
-    images = _images(scene, order, r, own)
-    if own:  # an iterator dropped before its first frame never runs its clean-up
-        weakref.finalize(images, r.release)
+    r = _renderer(renderer, options, device)
+    images = _images(scene, order, r)
+    weakref.finalize(images, r.trim)  # an iterator dropped before its first frame never runs its clean-up
     return images
 
 
-def _images(scene: Scene, order, renderer: Renderer, own: bool) -> Iterator[np.ndarray]:
+def _images(scene: Scene, order, renderer: Renderer) -> Iterator[np.ndarray]:
     try:
         for frame in scene.frames(order):
             renderer.draw(frame)
             yield renderer.rgb()
     finally:
-        if own:
-            renderer.release()
+        renderer.trim()
 
 
 def render(
@@ -148,7 +146,7 @@ def render(
         jobs = [_Job(target, together)]
     plans = [_plan(job, options) for job in jobs]  # every output and clip checked before any frame
     total = sum(count for _, _, count in plans)
-    r, own = _renderer(renderer, options, device)
+    r = _renderer(renderer, options, device)
     done, each = 0, []
     try:
         for job, (scene, order, count) in zip(jobs, plans):
@@ -158,8 +156,7 @@ def render(
             each.append(Written(job.target.path, count, time.perf_counter() - begun, scene.camera_mode))
             done += count
     finally:
-        if own:
-            r.release()
+        r.trim()
     outputs = tuple(job.target.path for job in jobs)
     notes = tuple(dict.fromkeys(note for scene, _, _ in plans for note in scene.notes))
     return RenderStats(total, time.perf_counter() - started, outputs[0] if len(outputs) == 1 else None, outputs,

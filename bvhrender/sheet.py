@@ -25,7 +25,7 @@ from . import files, timeline
 from .encode import Output
 from .errors import OptionError, OutputError
 from .font import LINE_HEIGHT, draw_text, text_mask
-from .gl import Renderer
+from .gl import lent
 from .motion import Motion
 from .options import STYLES, ReadOptions, RenderOptions, Time
 from .readers import load_one
@@ -208,7 +208,7 @@ def write_sheet(
         raise OptionError("size", f"the sheet would be {width}x{height} pixels, more than "
                                   f"{MAX_PIXELS // 10**6} megapixels; choose a smaller size or fewer key frames")
     sheet = layout.paper()
-    with Renderer(options.width, options.height, options.msaa, device=device) as renderer:
+    with lent(device=device) as renderer:
         for b, style in enumerate(chosen):
             scene = first if b == 0 else Scene(clip, _styled(options, style))
             for j, frame in enumerate(scene.frames(picks)):

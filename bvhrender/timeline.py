@@ -53,6 +53,11 @@ class Timeline:
         return round(t / self.frame_time), t
 
 
+# Rates this close are one: a BVH frame time has 6 or 7 digits (0.0333333 s is 30.00003 fps), and
+# resampling it to 30 fps would drop the last frame to a rounding.
+SAME_RATE = 1e-5
+
+
 def select(num_frames: int, frame_time: float, start: Time | None = None, end: Time | None = None,
            fps: float | None = None, name: str = "the clip") -> Timeline:
     """The timeline of capture frames ``start`` up to, not including, ``end``, played at ``fps``
@@ -68,7 +73,7 @@ def select(num_frames: int, frame_time: float, start: Time | None = None, end: T
         raise OptionError("end", f"{end} is not after start {start if start is not None else 0}")
     count = stop - first
     fps = 1.0 / frame_time if fps is None else fps
-    step = 1.0 if count < 2 or abs(fps * frame_time - 1.0) <= 1e-9 else 1.0 / (fps * frame_time)
+    step = 1.0 if count < 2 or abs(fps * frame_time - 1.0) <= SAME_RATE else 1.0 / (fps * frame_time)
     out = count if step == 1.0 else math.floor((count - 1) / step + 1e-9) + 1
     if out > MAX_FRAMES:
         raise OptionError("fps", f"{fps:g} fps over {count * frame_time:.6g} s of {name} makes {out:,} frames, "

@@ -75,6 +75,10 @@ def test_resample_slerps_the_short_way_round():
 def test_resample_to_the_same_rate_changes_nothing():
     clip = bvhrender.loads(SPIN)
     np.testing.assert_array_equal(clip.resample(2.0).frames, clip.frames)
+    # the rate a frame time written to 6 digits stands for: 0.0333333 s is 30 fps, all 201 frames kept
+    thirty = bvhrender.loads(SPIN.replace("Frame Time: 0.5", "Frame Time: 0.0333333"))
+    many = thirty._derive(np.repeat(thirty.frames[:1], 201, axis=0), thirty.frame_time)
+    assert len(many.resample(30)) == 201 and np.array_equal(many.resample(30).frames, many.frames)
 
 
 def test_resample_matches_its_definition_on_a_real_capture():

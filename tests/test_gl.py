@@ -250,3 +250,28 @@ def test_a_moving_grid_converted_line_by_line_gives_the_frames_yuv(walk, rendere
                 fresh.draw(frame)
                 np.testing.assert_array_equal(fresh.yuv420p(), got)
                 np.testing.assert_array_equal(fresh.rgb(), renderer.rgb())
+
+
+def test_calls_given_no_renderer_share_one_per_thread_and_free_large_frames(walk, tmp_path):
+    """render, frames, sheet and onion without a renderer draw with the thread's kept one (a
+    context made per call leaked ~0.1 MB in the driver), which frees a large frame's buffers after
+    each call; another thread gets its own; a released renderer says so."""
+    import threading
+
+    from bvhrender.sheet import write_sheet
+
+    kept = gl.shared()
+    first = next(bvhrender.frames(walk[:3], width=64, height=48))
+    bvhrender.render(walk[:3], tmp_path / "a.gif", width=64, height=48)
+    write_sheet(walk, tmp_path / "s.png", RenderOptions(width=64, height=48), count=2)
+    bvhrender.onion(walk, width=2400, height=1800, count=2)
+    assert gl.shared() is kept and kept.ctx is not None and kept.width * kept.height <= 16 * 16
+    assert np.array_equal(next(bvhrender.frames(walk[:3], width=64, height=48)), first)
+    other = []
+    thread = threading.Thread(target=lambda: other.append(gl.shared()))
+    thread.start()
+    thread.join()
+    assert other[0] is not kept
+    other[0].release()
+    with pytest.raises(RenderError, match="released"):
+        other[0].draw(bvhrender.prepare(walk, width=64, height=48).frame(0))

@@ -30,19 +30,23 @@ What a CPU rasteriser (Mesa's llvmpipe) charges, which shaped this package:
 
 from __future__ import annotations
 
+import contextlib
+import os
 import threading
+from collections.abc import Iterator
 
 from .. import signals
-from ..errors import OptionError
+from ..errors import OptionError, RenderError
 from ..frame import Frame
 from .background import Background, clip_rect, footprints, union_all
 from .passes import Passes
 from .platform import create_context, default_device, device_count
 from .readback import Readback, yuv_possible
 
-__all__ = ["Renderer", "device_count", "yuv_possible"]
+__all__ = ["Renderer", "device_count", "lent", "shared", "yuv_possible"]
 
 _current = threading.local()  # the Renderer whose context this thread's GL calls go to
+_KEPT_PIXELS = 4_000_000  # a shared renderer frees frames larger than this after each call (``trim``)
 
 
 class Renderer:
@@ -79,6 +83,8 @@ class Renderer:
     def _use(self) -> None:
         """Make this renderer's context the thread's current one (another Renderer, or a
         render that made and released its own, may have taken over)."""
+        if self.ctx is None:
+            raise RenderError("this Renderer has been released; make another")
         if getattr(_current, "renderer", None) is not self:
             self.ctx.__enter__()  # makes it current; there is nothing to return to
             _current.renderer = self
@@ -114,6 +120,12 @@ class Renderer:
         self._background = Background(ctx, self._passes, width, height)
         self._readback = Readback(ctx, self._passes, self._color, width, height)
         self.width, self.height, self.msaa = width, height, msaa
+
+    def trim(self) -> None:
+        """Free the frame buffers if they are large (more than ``_KEPT_PIXELS``): what a renderer
+        kept between calls (``shared``) does after each, so one 8K still does not hold ~1 GB."""
+        if self.ctx is not None and self.width * self.height > _KEPT_PIXELS:
+            self.resize(16, 16, 0)
 
     @property
     def yuv_ok(self) -> bool:
@@ -188,3 +200,35 @@ class Renderer:
         changed since the last call, in a buffer reused by the next call."""
         self._use()
         return self._readback.yuv420p()
+
+
+def shared(device: int | None = None) -> Renderer:
+    """This thread's renderer on ``device`` (None: ``default_device()``), made on first use and
+    kept: what ``render``, ``frames``, ``sheet``, ``check`` and ``onion`` draw with when given
+    none. A context made and released for each call costs ~30 ms and leaks ~0.1 MB in the EGL
+    driver, which a notebook rendering thousands of samples would feel. Call ``trim`` after use."""
+    kept = getattr(_current, "shared", None)
+    if kept is None:
+        kept = _current.shared = {}
+    key = default_device() if device is None else device
+    if kept.get(key) is None or kept[key].ctx is None:
+        kept[key] = Renderer(16, 16, device=key)
+    return kept[key]
+
+
+@contextlib.contextmanager
+def lent(renderer: Renderer | None = None, device: int | None = None) -> Iterator[Renderer]:
+    """``renderer``, else this thread's ``shared`` one on ``device``, trimmed when done."""
+    r = shared(device) if renderer is None else renderer
+    try:
+        yield r
+    finally:
+        r.trim()
+
+
+def _forget_shared() -> None:
+    """In a forked child: the parent's contexts are not the child's to use."""
+    _current.shared, _current.renderer = {}, None
+
+
+os.register_at_fork(after_in_child=_forget_shared)
