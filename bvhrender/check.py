@@ -30,7 +30,7 @@ import numpy as np
 
 from . import dataset, files, golden, imagediff
 from .dataset import DEFAULT_GLOB
-from .errors import BVHRenderError, RenderError
+from .errors import BVHRenderError, OptionError, RenderError
 from .gl import Renderer, lent
 from .golden import Settings, frame_file
 from .readers import load
@@ -84,6 +84,18 @@ class _Job:
     error: str | None = None
 
 
+def _check_report(report: str | os.PathLike, jobs: list[_Job], golden_root: Path) -> None:
+    """``OptionError`` for a report that would replace a clip, or lie in the golden sets or a
+    clip's evidence folder (both the check's own)."""
+    for job in jobs:
+        if files.same_file(report, job.source) or os.path.realpath(report) == os.path.realpath(job.source):
+            raise OptionError("junit", f"{os.fspath(report)!r} would replace the clip {os.fspath(job.source)!r}")
+    for folder in [golden_root, *(job.evidence for job in jobs if job.evidence is not None)]:
+        if files.inside(report, folder):
+            raise OptionError("junit", f"{os.fspath(report)!r} lies in {os.fspath(folder)!r}, which the check "
+                                       "writes: choose a place outside it")
+
+
 def _job(relative: PurePosixPath, source: Path, golden_root: Path, failures: Path, single: bool) -> _Job:
     """One clip's places: its golden set (``golden_root`` itself for a single clip) and its
     evidence folder, both inside the folders given."""
@@ -122,12 +134,17 @@ def run(
     update: bool = False,
     pattern: str = DEFAULT_GLOB,
     device: int | None = None,
+    report: str | os.PathLike | None = None,
 ) -> list[ClipResult]:
     """Check (or with ``update``, store) the golden frames of one clip, whose golden set is the
     folder ``golden_root``, or of every clip under a folder (``pattern``), whose sets mirror it
     inside ``golden_root``. ``explicit``: the names of the settings given on purpose, which
-    replace the stored ones. One GL context draws every clip."""
+    replace the stored ones. One GL context draws every clip. ``report``: where a report of the
+    results will be written (``write_junit``), refused before any work if it would replace a
+    clip or lie among the golden sets or the evidence."""
     jobs = _jobs(Path(clips_path), Path(golden_root), Path(failures), pattern)
+    if report is not None:
+        _check_report(report, jobs, Path(golden_root))
     with lent(device=device) as renderer:
         return [_check_clip(job, given, explicit, update, renderer) for job in jobs]
 

@@ -80,12 +80,16 @@ def test_a_report_that_cannot_be_written_is_an_output_error(tmp_path, case):
     ({"jobs": 0}, "jobs"), ({"device": "gpu"}, "device"), ({"device": -1}, "device"), ({"device": 10**6}, "device"),
     ({"report": "IN"}, "report"), ({"report": "IN/missing/run.json"}, "report"),
     ({"report": "IN/take.bvh"}, "report"), ({"report": "OUT/take.mp4"}, "report"),
+    # with a gallery: its page, a poster, the runs' records
+    ({"report": "OUT/index.html", "gallery": True}, "report"), ({"report": "OUT/take.poster.png", "gallery": True},
+                                                                 "report"),
+    ({"report": "OUT/.bvhrender/r.json", "gallery": True}, "report"),
 ])
 def test_usage_errors_come_before_any_work(tmp_path, kwargs, field):
     src, out = tmp_path / "in", tmp_path / "out"
     write_bvh(src / "take.bvh", 3)
-    if field == "report" and "OUT" in kwargs["report"]:
-        out.mkdir()  # the folder is there; only the report's name is wrong
+    if field == "report" and "OUT" in kwargs["report"]:  # the folder is there; only the report's name is wrong
+        Path(kwargs["report"].replace("OUT", str(out))).parent.mkdir(parents=True)
     before = tree(tmp_path)
     kwargs = {k: v.replace("IN", str(src)).replace("OUT", str(out)) if k == "report" else v for k, v in kwargs.items()}
     with pytest.raises(OptionError) as error:

@@ -294,6 +294,21 @@ def test_a_folder_of_clips_with_junit(made, tmp_path):
     assert sorted(os.listdir(failures)) == ["b"]  # evidence only where something failed
 
 
+def test_a_junit_report_may_not_replace_a_clip_or_the_checks_own_files(made, tmp_path):
+    clip, _ = made
+    src, gtree = tmp_path / "clips", tmp_path / "g"
+    src.mkdir()
+    shutil.copy(clip, src / "a.bvh")
+    assert run(src, gtree, given(frames=(0,)), failures=tmp_path / "f", update=True)[0].passed
+    kept = {path: path.read_bytes() for path in (src / "a.bvh", gtree / "a" / "frame_00000.png")}
+    for report in (*kept, gtree / "a" / "options.json", gtree / "new.xml", tmp_path / "f" / "a" / "j.xml"):
+        result = run_bvhrender("check", src, "--golden", gtree, "--out", tmp_path / "f", "--junit", report)
+        assert_one_line_error(result, "--junit", status=2)
+    assert all(path.read_bytes() == data for path, data in kept.items()) and not (gtree / "new.xml").exists()
+    result = run_bvhrender("check", src, "--golden", gtree, "--out", tmp_path / "f", "--junit", tmp_path / "j.xml")
+    assert result.returncode == 0 and (tmp_path / "j.xml").is_file(), result.stderr
+
+
 def test_a_bad_options_json_fails_only_its_clip_and_update_repairs_it(made, tmp_path):
     clip, gdir = made
     src, gtree = tmp_path / "clips", tmp_path / "g"

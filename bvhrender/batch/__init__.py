@@ -30,6 +30,7 @@ from .plan import Job
 from .pool import Pool, stoppable
 from .report import (
     FAILED,
+    FOLDER,
     PAGE,
     RENDERED,
     SKIPPED,
@@ -186,7 +187,7 @@ def run(
         raise OptionError("targets_dir", f"{os.fspath(targets_dir)!r} is not a folder")
     the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, posters=gallery, targets_dir=targets_dir,
                          read=None if options.layout in TOGETHER else read)
-    if report is not None and (replaced := the_plan.replaces(report)) is not None:
+    if report is not None and (replaced := _replaced_by_report(the_plan, Path(report), Path(out_dir), gallery)):
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
     if gallery:
         _check_page(the_plan, Path(out_dir, PAGE))
@@ -227,6 +228,20 @@ def run(
     if gallery:
         _keep(out_dir, shard, records, summary)
     return summary
+
+
+def _replaced_by_report(the_plan: plan.Plan, report: Path, out_dir: Path, gallery: bool) -> str | None:
+    """What a report written at ``report`` would replace, in words: an input or an output, or
+    with ``gallery`` the page, a poster or the runs' kept reports (``report.FOLDER``)."""
+    if (replaced := the_plan.replaces(report)) is not None or not gallery:
+        return replaced
+    real = os.path.realpath(report)
+    if real == os.path.realpath(out_dir / PAGE):
+        return "the gallery's page"
+    if files.inside(report, out_dir / FOLDER):
+        return "the gallery's record of the runs"
+    posters = (p for job in the_plan.jobs for p in job.posters if p is not None)
+    return next((f"the poster {p!r}" for p in posters if os.path.realpath(p) == real), None)
 
 
 def _check_page(the_plan: plan.Plan, page: Path) -> None:

@@ -199,7 +199,7 @@ def check_command(clips: str, golden: str, frames: tuple[int, ...] | None, updat
     given = Settings(options, read, frames, tolerance)
     explicit = explicit_fields(click.get_current_context())
     results = check.run(clips, golden, given, explicit, failures=failures, update=update, pattern=pattern,
-                        device=device)
+                        device=device, report=junit)
     for result in results:
         if result.error:
             click.echo(f"ERROR {result.name}: {result.error}")
