@@ -77,7 +77,7 @@ class Output:
                               "(a PNG sequence is a pattern such as frames/%05d.png)")
         patterns = _PATTERN.findall(name)
         sequence = ext == "png" and len(patterns) == 1 and "%" not in _PATTERN.sub("", name)
-        if "%" in name and not sequence:
+        if "%" in name and ext == "png" and not sequence:  # a video's name is its name: "50%.mp4"
             raise OutputError(f"bad frame pattern in {name!r}: use one %d or %05d-style number in a .png name")
         if sequence:
             width = int(patterns[0][1] or 0)
@@ -202,7 +202,8 @@ class Sink:
         files.sweep(folder)
         if self.output.sequence:
             self._temp = self._staging.enter_context(files.replace_set(folder, self.output.belongs))
-            target = os.path.join(self._temp, "%08d.png")  # no '%' of the user's in the folder name
+            # ffmpeg reads the whole path as a pattern: a "%" in the folders is written "%%"
+            target = os.path.join(os.fspath(self._temp).replace("%", "%%"), "%08d.png")
         else:
             self._temp = self._staging.enter_context(files.atomic(self.path, f".{self.output.kind}"))
             target = os.fspath(self._temp)

@@ -47,13 +47,14 @@ def ffmpeg_of(sink) -> int:
 # -- paths ------------------------------------------------------------------------------------
 @pytest.mark.parametrize("path, kind", [
     ("clip.mp4", "mp4"), ("a/b/CLIP.MP4", "mp4"), ("x.Gif", "gif"), ("still.png", "png"),
-    ("frames/%05d.png", "png"), ("f_%d.PNG", "png"),
+    ("frames/%05d.png", "png"), ("f_%d.PNG", "png"), ("walk 100%.mp4", "mp4"), ("take%20one.gif", "gif"),
+    ("a%d.mp4", "mp4"),  # batch names a capture a%d.bvh's video so
 ])
 def test_output_kind(path, kind):
     assert Output.parse(path).kind == kind
 
 
-@pytest.mark.parametrize("path", ["clip.avi", "clip", "clip.mp4.part", "frames/%s.png", "f%d.mp4", "%d_%d.png",
+@pytest.mark.parametrize("path", ["clip.avi", "clip", "clip.mp4.part", "frames/%s.png", "%d_%d.png",
                                   "fr%300d.png", "fr%99999999999d.png", "x" * 300 + ".mp4", "x" * 250 + "%05d.png"])
 def test_output_kind_rejects(path):
     with pytest.raises(OutputError) as e:
@@ -182,6 +183,17 @@ def test_gif_loops_and_has_every_frame(tmp_path):
     assert iio.immeta(out)["loop"] == 0
     for got, want in zip(frames, colors):
         assert np.abs(got[..., :3].reshape(-1, 3).mean(axis=0) - want).max() < 12
+
+
+def test_a_percent_sign_in_a_folder_or_a_videos_name_is_itself(tmp_path):
+    """ffmpeg reads a sequence's whole path as a pattern, and a video's name is a name."""
+    frames = [np.full((H, W, 3), v, np.uint8) for v in (0, 255)]
+    for target in (tmp_path / "y 50%" / "%05d.png", tmp_path / "x%d" / "%05d.png", tmp_path / "50%.mp4"):
+        with open_sink(target, W, H, 30, input_format="rgb24") as sink:
+            for f in frames:
+                sink.write(f)
+    assert listing(tmp_path / "y 50%") == listing(tmp_path / "x%d") == ["00000.png", "00001.png"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["50%.mp4", "x%d", "y 50%"]
 
 
 def test_png_sequence(tmp_path):
