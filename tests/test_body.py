@@ -16,7 +16,7 @@ from bvhrender import body, figure
 from bvhrender.body import pose, profile
 from bvhrender.kinematics import euler_to_matrix
 
-from conftest import CHAIN, WALK, ZOMBIE, assert_one_line_error, run_bvhrender, shared_params
+from conftest import CHAIN, SHARED_BVH, WALK, ZOMBIE, assert_one_line_error, run_bvhrender, shared_params
 
 W, H = 160, 120
 LIGHT = dict(color="white", background="black")  # white bodies on black: every shade stands out
@@ -110,10 +110,10 @@ def test_mesh_is_closed_one_piece_and_weights_sum_to_one(path):
     np.testing.assert_allclose(mesh.weights.sum(axis=1), 1.0, atol=1e-6)
     assert ((mesh.joints >= 0) & (mesh.joints < len(clip.names))).all()
     np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-4)
-    # the normals point out: away from the bone each vertex mostly follows
-    rest = clip.rest_positions()
+    # the normals point out: away from the bone each vertex mostly follows, in the pose it is made in
+    bind = body.bind_world(clip)[:, :3, 3]
     main = mesh.joints[np.arange(len(mesh.joints)), mesh.weights.argmax(axis=1)].astype(int)
-    assert (np.einsum("vk,vk->v", mesh.vertices - rest[main], mesh.normals) > 0).mean() > 0.9
+    assert (np.einsum("vk,vk->v", mesh.vertices - bind[main], mesh.normals) > 0).mean() > 0.9
 
 
 def test_weights_fall_across_a_joint():
@@ -495,3 +495,17 @@ def test_onion_skin_of_bodies(fade, renderer):
                  **{**LIGHT, "color": "black"})  # the floor alone, as near as a style draws it
     mask = np.abs(image.astype(int) - bare).max(axis=2) > 24
     assert components(mask) >= 2 and mask.sum() > 300
+
+
+def test_a_rest_pose_with_the_arms_down_binds_to_a_frame_with_them_apart():
+    """CMU's BioVision export rests with the arms hanging, which fused them to the torso; its
+    first frame holds them out. A T-pose rest (the fixture walk) stays the bind pose."""
+    arms_down = SHARED_BVH / "cmu_10_01_biovision19j_30fps.bvh"
+    if not arms_down.is_file():
+        pytest.skip(f"no {arms_down.name} in the real-world corpus (only in the team's checkout)")
+    clip = bvhrender.load(arms_down)
+    bind = body.bind_world(clip)[:, :3, 3]
+    up = clip.up_vector()
+    assert body.spread(bind, up) > 2 * body.spread(clip.rest_positions(), up)
+    walk = bvhrender.load(WALK)
+    np.testing.assert_array_equal(body.bind_world(walk)[:, :3, 3], walk.rest_positions())

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import figure
 from ..clip import Clip
 from .model import Body, BodyMesh, bind_pose
 from .pose import swing_transforms
@@ -24,18 +25,37 @@ from .texture import load_texture
 __all__ = ["Body", "BodyMesh", "for_clip", "load_texture", "transforms"]
 
 
+_BIND_SAMPLES = 9  # frames of a BVH looked at for a bind pose with the limbs apart
+
+
 def bind_world(clip) -> np.ndarray:
     """The world transforms (N, 4, 4) of the pose a clip's body is made in: for BVH the rest pose
-    or the first frame (``model.bind_pose``); for joint positions their rest pose (the first
-    frame's directions, the median bone lengths), unturned."""
+    (``model.bind_pose``) unless, in a figure with limbs (left and right sides), a frame holds
+    them clearly farther apart (``spread``): a surface made with the arms at the sides fuses them
+    to the torso; for joint positions their rest pose (the first frame's directions, the median
+    bone lengths), unturned."""
     rest = clip.rest_positions()
-    if isinstance(clip, Clip):
-        first = clip.world_transforms(np.arange(1))[0]
-        if not bind_pose(rest, first[:, :3, 3], clip.parents):
-            return first
     out = np.tile(np.eye(4), (len(rest), 1, 1))
     out[:, :3, 3] = rest  # every channel zero: no rotation anywhere
-    return out
+    if not isinstance(clip, Clip):
+        return out
+    frames = clip.world_transforms(np.unique(np.linspace(0, len(clip) - 1, _BIND_SAMPLES).astype(int)))
+    at_rest = bind_pose(rest, frames[0][:, :3, 3], clip.parents)  # else the first frame, or a wider one
+    if not (figure.sides(clip.names, clip.parents) == figure.LEFT).any():
+        return out if at_rest else frames[0]
+    widths = [spread(f[:, :3, 3], clip.up_vector()) for f in frames]
+    if at_rest and spread(rest, clip.up_vector()) >= 0.9 * max(widths):
+        return out
+    return frames[int(np.argmax(widths))]  # the first of the widest
+
+
+def spread(points: np.ndarray, up: np.ndarray) -> float:
+    """How far a pose's points (N, 3) lie from the vertical through the first (the root), on
+    average, as a share of the pose's height: a T-pose's arms make it wide, arms at the sides
+    narrow."""
+    offsets = points - points[0]
+    across = offsets - np.outer(offsets @ up, up)
+    return float(np.linalg.norm(across, axis=1).mean()) / max(float(np.ptp(points @ up)), 1e-12)
 
 
 def for_clip(clip, to_scene: np.ndarray, up: np.ndarray, side: np.ndarray, color, texture=None, *,
