@@ -132,7 +132,8 @@ class Output:
             while not os.path.exists(folder) and os.path.dirname(folder) != folder:
                 folder = os.path.dirname(folder)
         if not os.path.isdir(folder):
-            raise OutputError(f"output folder {os.path.dirname(self.path) or '.'!r} does not exist")
+            what = "is a file, not a folder" if os.path.exists(folder) else "does not exist"
+            raise OutputError(f"output folder {os.path.dirname(self.path) or '.'!r} {what}")
         if not self.sequence and os.path.isdir(self.path):
             raise OutputError(f"output {self.path!r} is a folder")
         try:

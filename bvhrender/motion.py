@@ -104,10 +104,17 @@ class Motion:
         return self.positions_from(self._selected(frames))
 
     def _selected(self, frames: slice | np.ndarray | None) -> np.ndarray:
-        values = self.frames if frames is None else self.frames[frames]
-        if values.ndim == 1:
-            raise OptionError("frames", "select frames with a slice or an array of indices, not a single int")
-        return values
+        if frames is None or isinstance(frames, slice):
+            return self.frames if frames is None else self.frames[frames]
+        index = np.asarray(frames)
+        index = index.astype(np.int64) if index.size == 0 else index  # [] is float
+        if index.ndim != 1 or index.dtype.kind not in "iu":
+            raise OptionError("frames", "select frames with a slice or an array of frame indices, not "
+                                        f"{type(frames).__name__} {frames!r:.40}")
+        if index.size and not (-self.num_frames <= index.min() and index.max() < self.num_frames):
+            bad = int(index.max() if index.max() >= self.num_frames else index.min())
+            raise OptionError("frames", f"frame {bad} is outside the clip's {self.num_frames} frames")
+        return self.frames[index]
 
     @property
     def _posed(self) -> bool:

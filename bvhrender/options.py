@@ -370,7 +370,8 @@ def frame_ranges(text: str | None) -> tuple[tuple[Time, Time], ...]:
                                                   "(frames 0:20, or seconds 0s:1.5s)")
         start, end = (Time.parse(e, "highlight_frames") for e in ends)
         if start.in_seconds == end.in_seconds and end.amount <= start.amount:
-            raise OptionError("highlight_frames", f"{part.strip()!r} ends before it starts")
+            raise OptionError("highlight_frames", f"{part.strip()!r} ends {'where' if end == start else 'before'} "
+                                                  "it starts (the end is not in the range)")
         out.append((start, end))
     return tuple(out)
 

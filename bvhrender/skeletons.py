@@ -110,6 +110,8 @@ def rig_file(path: str) -> Rig:
 
 def named(spec: str) -> Rig:
     """The preset called ``spec`` (or one of its aliases), else the rig in the JSON file ``spec``."""
+    if not isinstance(spec, str):
+        raise OptionError("skeleton", f"must be a preset's name or a rig.json path, got {type(spec).__name__}")
     key = ALIASES.get(spec.lower(), spec.lower())
     if key in PRESETS:
         return PRESETS[key]

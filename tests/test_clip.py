@@ -151,3 +151,12 @@ def test_load_of_bytes_says_to_use_loads():
     with pytest.raises(OptionError, match="loads"):
         bvhrender.load(SPIN.encode())
     assert len(bvhrender.loads(SPIN.encode())) == 3
+
+
+def test_frames_asked_for_outside_the_clip_are_an_option_error():
+    clip = bvhrender.loads(SPIN)
+    assert clip.world_positions([0, -1]).shape[0] == 2 and clip.world_positions([]).shape[0] == 0
+    for frames, fragment in (([500], "frame 500 is outside the clip's 3 frames"), ([-4], "frame -4"),
+                             (2, "not int"), ([0.5], "frame indices")):
+        with pytest.raises(OptionError, match=fragment):
+            clip.world_positions(frames)

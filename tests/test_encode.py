@@ -82,7 +82,7 @@ def test_check_writable(tmp_path):
     with pytest.raises(OutputError, match="does not exist"):
         Output.parse(tmp_path / "missing" / "clip.mp4").check_writable()
     (tmp_path / "file").write_text("")
-    with pytest.raises(OutputError, match="does not exist"):
+    with pytest.raises(OutputError, match="is a file, not a folder"):
         Output.parse(tmp_path / "file" / "clip.mp4").check_writable()
     (tmp_path / "dir.mp4").mkdir()
     with pytest.raises(OutputError, match="is a folder"):

@@ -211,6 +211,8 @@ def test_skeleton_flag_presets_and_rig_files(tmp_path, walk_npy):
         skeletons.named(str(rig))
     with pytest.raises(OptionError, match=r"unknown skeleton 'smp'"):
         bvhrender.load(walk_npy, skeleton="smp")
+    with pytest.raises(OptionError, match="a preset's name or a rig.json path, got dict"):
+        bvhrender.from_joints(np.load(walk_npy), skeleton={"names": ["a"], "parents": [-1]})
     assert bvhrender.load(walk_npy, skeleton="humanml3d", input_fps=30).fps == 30
 
 

@@ -81,3 +81,10 @@ def test_colours_and_sizes():
         parse_size("640by480")
     with pytest.raises(OptionError):
         parse_size("9" * 30 + "x480")
+
+
+@pytest.mark.parametrize("ranges, fragment", [("3:3", "ends where it starts"), ("5:3", "ends before it starts"),
+                                              ("1s:0.5s", "ends before it starts")])
+def test_a_highlighted_range_must_end_after_it_starts(ranges, fragment):
+    with pytest.raises(OptionError, match=fragment):
+        RenderOptions(highlight_frames=ranges)
