@@ -145,10 +145,11 @@ def test_a_killed_parent_leaves_workers_that_stop_quietly(tmp_path):
 def test_a_stop_signal_leaves_only_complete_outputs(tmp_path, how):
     """A scheduler's SIGTERM, or Ctrl-C (SIGINT to the whole process group, workers included),
     after a file is done and more frames are: exit 130, no traceback, no temporary, every output
-    complete; a resumed run renders the rest without touching what was done."""
-    src, out = tmp_path / "in", tmp_path / "out"
+    complete, and the report says what was heard to be; a resumed run renders the rest without
+    touching what was done."""
+    src, out, report = tmp_path / "in", tmp_path / "out", tmp_path / "stopped.json"
     captures = dataset_of(src, 4, frames=300)
-    driver = Driver(src, out, jobs=2)
+    driver = Driver(src, out, jobs=2, report=str(report))
     driver.wait_for(frames=10, rendered=1)
     if how.startswith("SIGTERM"):
         os.kill(driver.proc.pid, signal.SIGTERM)
@@ -159,6 +160,9 @@ def test_a_stop_signal_leaves_only_complete_outputs(tmp_path, how):
     done = tree(out)
     assert 0 < len(done) < len(captures), done
     assert temporaries(out) == [] and empty_folders(out) == []
+    records = json.loads(report.read_text())["files"]  # what the run had heard of (a worker may finish unheard)
+    reported = {os.path.relpath(r["output"], out) for r in records if r["status"] == "rendered"}
+    assert reported and reported <= set(done)
     assert_complete(out, src)
     resumed = run(src, out, skip_existing=True, jobs=2)
     assert sorted(statuses(resumed).values()) == sorted(["skipped"] * len(done) + ["rendered"] * (4 - len(done)))

@@ -14,6 +14,7 @@ callbacks. Workers are spawned, so a script calling ``run`` must do so under
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
 import time
@@ -215,16 +216,24 @@ def run(
         records.append(record)
         on_record(record)
 
+    def reported() -> Summary:
+        records.sort(key=lambda r: (os.fsencode(r.input), r.sample or ""))
+        summary = Summary.of(records, time.perf_counter() - started)
+        if report is not None:
+            write_report(report, records, summary)
+        return summary
+
     try:
         if todo:
             _render(todo, options, read, _devices(device, min(jobs or default_jobs(), len(todo))),
                     on_frames or (lambda n: None), settled)
+    except BaseException:  # stopped (Ctrl-C, a signal): the report says what was done, then the stop goes on
+        with contextlib.suppress(Exception):
+            reported()
+        raise
     finally:
         plan.remove_empty(made)
-    records.sort(key=lambda r: (os.fsencode(r.input), r.sample or ""))
-    summary = Summary.of(records, time.perf_counter() - started)
-    if report is not None:
-        write_report(report, records, summary)
+    summary = reported()
     if gallery:
         _keep(out_dir, shard, records, summary)
     return summary
