@@ -208,21 +208,21 @@ def test_bad_files_are_reported_and_the_rest_rendered(tmp_path):
     good = dataset_of(src, 3)
     (src / "s1" / "broken.bvh").write_text(BROKEN)
     write_bvh(src / "empty.bvh", rows=[])
-    write_bvh(src / "50%.bvh", 3)  # no video may have a '%' in its name: failed in the plan, alone
+    write_bvh(src / "50%.bvh", 3)  # a '%' in a name is itself
     settled: list[Record] = []
     planned: list[int] = []
     summary = batch.run(src, out, SMALL, jobs=2, report=tmp_path / "run.json", on_record=settled.append,
                         on_plan=planned.append)
-    assert (summary.rendered, summary.failed, summary.skipped) == (3, 3, 0)
+    assert (summary.rendered, summary.failed, summary.skipped) == (4, 2, 0)
     assert planned == [6] and len(settled) == 6
-    assert summary.frames == sum(frames_of(p) for p in good)
+    assert summary.frames == sum(frames_of(p) for p in good) + 3
     by_name = {Path(r["input"]).name: r for r in json.loads((tmp_path / "run.json").read_text())["files"]}
     assert by_name["broken.bvh"]["error"].startswith(f"{src / 's1' / 'broken.bvh'}:4:")  # file:line: reason
     assert "no frames" in by_name["empty.bvh"]["error"]
-    assert "pattern" in by_name["50%.bvh"]["error"] and by_name["50%.bvh"]["output"] is None
+    assert by_name["50%.bvh"]["output"] == str(out / "50%.mp4") and (out / "50%.mp4").is_file()
     for p in good:
         assert by_name[p.name]["status"] == "rendered" and by_name[p.name]["frames"] == frames_of(p)
-    assert sorted(tree(out)) == sorted(p.relative_to(src).with_suffix(".mp4").as_posix() for p in good)
+    assert sorted(tree(out)) == sorted([*(p.relative_to(src).with_suffix(".mp4").as_posix() for p in good), "50%.mp4"])
     assert empty_folders(out) == []
 
 
