@@ -56,8 +56,10 @@ def load(path: str | os.PathLike, frames: int, where: str) -> np.ndarray:
     whose F is not the clip's ``frames`` is a ``RenderError`` naming the clip ``where``."""
     array = _read(path)
     check_shape(array, repr(os.fspath(path)))
-    if array.ndim == 2:
-        return np.asarray(array, np.float64)[None]
-    if len(array) != frames:
+    if array.ndim == 3 and len(array) != frames:
         raise RenderError(f"{where}: the targets in {os.fspath(path)} have {len(array)} frames, the clip {frames}")
-    return np.asarray(array, np.float64)
+    out = np.asarray(array, np.float64).reshape(-1, *array.shape[-2:])
+    if np.isinf(out).any():  # NaN is "no target"; an infinity is no place
+        frame = int(np.flatnonzero(np.isinf(out).any(axis=(1, 2)))[0])
+        raise RenderError(f"{os.fspath(path)}: an infinite target in frame {frame} (NaN marks no target)")
+    return out

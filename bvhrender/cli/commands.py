@@ -13,7 +13,7 @@ import click
 from ..errors import OptionError
 from ..options import ReadOptions, RenderOptions
 from . import cli, params
-from .common import OFFSET, PICTURE, QUIET, READ, SOUND, VIDEO, explicit_fields, placed_sound, shared, usage
+from .common import OFFSET, PICTURE, QUIET, READ, SOUND, VIDEO, explicit_fields, requires, shared, usage
 
 
 def _progress(quiet: bool, unit: str = "frames", label: str = ""):
@@ -42,7 +42,8 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
     with --layout grid)."""
     from ..pipeline import render
 
-    placed_sound(options.audio, "--audio")
+    requires("audio_offset", options.audio, "--audio", "places a sound track")
+    requires("targets_path", options.targets, "--targets", "joins the targets")
     started = time.perf_counter()
     bar, update = _progress(quiet, label=os.path.basename(output))
     try:
@@ -121,7 +122,8 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
     from .. import batch
     from ..progress import Bar
 
-    placed_sound(audio_dir, "--audio-dir")
+    requires("audio_offset", audio_dir, "--audio-dir", "places a sound track")
+    requires("targets_path", options.targets or targets_dir, "--targets or --targets-dir", "joins the targets")
     bar = Bar(0, "files", enabled=not quiet)
 
     def planned(total: int) -> None:

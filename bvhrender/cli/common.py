@@ -174,11 +174,11 @@ def shared(*groups: list[Spec], device: bool = True, device_all: bool = False, q
     return decorate
 
 
-def placed_sound(sound: object, needed: str) -> None:
-    """A usage error for ``--audio-offset`` given with no sound to place (``needed``: the flag
-    that gives one), which would otherwise be quietly ignored."""
-    if sound is None and "audio_offset" in explicit_fields(click.get_current_context()):
-        raise click.BadParameter(f"places a sound track; give {needed} too", param_hint="'--audio-offset'")
+def requires(field: str, given: object, needed: str, does: str) -> None:
+    """A usage error for the flag of ``field`` given on the command line with nothing to act on
+    (``given`` None or False; ``needed``: the flag that gives it), which would be ignored."""
+    if not given and field in explicit_fields(click.get_current_context()):
+        raise click.BadParameter(f"{does}; give {needed} too", param_hint=f"'{params.flag(field)}'")
 
 
 def explicit_fields(ctx: click.Context) -> set[str]:
