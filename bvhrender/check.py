@@ -209,7 +209,9 @@ def _compare_frame(index: int, path: Path, image: np.ndarray, limit: float, evid
         return FrameResult(index, False, note=str(e))
     if expected.shape != image.shape:
         (gh, gw), (rh, rw) = expected.shape[:2], image.shape[:2]
-        return FrameResult(index, False, note=f"sizes differ: golden image {path} is {gw}x{gh}, the render {rw}x{rh}")
+        shown = evidence.add(index, expected, image, None)
+        return FrameResult(index, False, note=f"sizes differ: golden image {path} is {gw}x{gh}, the render {rw}x{rh} "
+                                              f"(see {shown})")
     comparison = imagediff.compare(expected, image, max_bad=limit)
     if comparison.passed:
         return FrameResult(index, True, comparison.score, limit)
@@ -242,15 +244,19 @@ class _Evidence:
     def __enter__(self) -> _Evidence:
         return self
 
-    def add(self, index: int, expected: np.ndarray, rendered: np.ndarray, diff: np.ndarray) -> Path:
-        """Stage one frame's images; the path its strip will have."""
+    def add(self, index: int, expected: np.ndarray, rendered: np.ndarray, diff: np.ndarray | None) -> Path:
+        """Stage one frame's images; the path its strip will have (with no ``diff``, frames of
+        two sizes: the rendered frame alone, and its path)."""
         if self._staged is None:
             self._made = files.make_folders(self.folder)
             self._staged = self._stack.enter_context(self._replace())
         stem = frame_file(index).removesuffix(".png")
-        for kind, image in (("rendered", rendered), ("diff", diff), ("strip", strip(expected, rendered, diff))):
+        images = [("rendered", rendered)]
+        if diff is not None:
+            images += [("diff", diff), ("strip", strip(expected, rendered, diff))]
+        for kind, image in images:
             files.write_png(self._staged / f"{stem}.{kind}.png", image)
-        return self.folder / f"{stem}.strip.png"
+        return self.folder / f"{stem}.{images[-1][0]}.png"
 
     def _replace(self):
         files.sweep(self.folder)

@@ -428,6 +428,8 @@ def test_an_unreadable_or_resized_golden_image_fails_only_its_frame(made, gdir, 
     assert sorted(notes) == [13, 26, 39]
     assert notes[13].startswith(f"{truncated}: unreadable golden image (")
     assert "sizes differ" in notes[26] and "80x60" in notes[26] and f"{W}x{H}" in notes[26]
+    shown = tmp_path / "f" / "walk" / "frame_00026.rendered.png"  # the render, for CI to show (no diff: other sizes)
+    assert f"(see {shown})" in notes[26] and iio.imread(shown).shape == (H, W, 3)
     assert notes[39] == f"{gdir / 'frame_00039.png'}: no golden image; write it with --update"
 
 
