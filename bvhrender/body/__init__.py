@@ -26,26 +26,30 @@ __all__ = ["Body", "BodyMesh", "for_clip", "load_texture", "transforms"]
 
 
 _BIND_SAMPLES = 9  # frames of a BVH looked at for a bind pose with the limbs apart
+# ``spread`` of a rest pose with the arms at the sides, below which a wider frame binds instead:
+# on the corpus, T-poses measure 0.22-0.30, A-poses 0.11-0.18, arms hanging 0.03-0.06 (there a
+# frame's bind fixes the fused arms; elsewhere the rest pose binds better than a bent frame)
+_NARROW = 0.08
 
 
 def bind_world(clip) -> np.ndarray:
     """The world transforms (N, 4, 4) of the pose a clip's body is made in: for BVH the rest pose
-    (``model.bind_pose``) unless, in a figure with limbs (left and right sides), a frame holds
-    them clearly farther apart (``spread``): a surface made with the arms at the sides fuses them
-    to the torso; for joint positions their rest pose (the first frame's directions, the median
-    bone lengths), unturned."""
+    or the first frame (``model.bind_pose``), unless, in a figure with limbs (left and right
+    sides), that hangs the arms (``spread`` under ``_NARROW``) and a frame holds them clearly
+    farther apart: a surface made with the arms at the sides fuses them to the torso; for joint
+    positions their rest pose (the first frame's directions, the median bone lengths), unturned."""
     rest = clip.rest_positions()
     out = np.tile(np.eye(4), (len(rest), 1, 1))
     out[:, :3, 3] = rest  # every channel zero: no rotation anywhere
     if not isinstance(clip, Clip):
         return out
     frames = clip.world_transforms(np.unique(np.linspace(0, len(clip) - 1, _BIND_SAMPLES).astype(int)))
-    at_rest = bind_pose(rest, frames[0][:, :3, 3], clip.parents)  # else the first frame, or a wider one
+    bind = out if bind_pose(rest, frames[0][:, :3, 3], clip.parents) else frames[0]
     if not (figure.sides(clip.names, clip.parents) == figure.LEFT).any():
-        return out if at_rest else frames[0]
+        return bind
     widths = [spread(f[:, :3, 3], clip.up_vector()) for f in frames]
-    if at_rest and spread(rest, clip.up_vector()) >= 0.9 * max(widths):
-        return out
+    if spread(bind[:, :3, 3], clip.up_vector()) >= min(_NARROW, 0.9 * max(widths)):
+        return bind
     return frames[int(np.argmax(widths))]  # the first of the widest
 
 
