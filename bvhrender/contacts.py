@@ -9,11 +9,11 @@ speed and as the share of contact frames sliding faster than a threshold.
 A foot is the points of one leg's foot (ankle, foot, toe and heel joints by name; else the
 lowest end effector of each leg and its parent), all coloured when drawn; its top point (the
 ankle) is the one measured. It is measured against its own resting height, the lowest it comes
-in the clip (an ankle sits some centimetres above the sole): toes, which skim the floor
-mid-swing, would count the swing as contact. The first and last frames of a contact that still
-move faster than the skating speed (at most ``LANDING_S`` each) are the foot landing and
-leaving, not sliding. Everything is vectorised over frames; ``of_clip`` reads a clip in chunks
-so memory stays bounded however long it is.
+around that frame (an ankle sits some centimetres above the sole, and a capture's feet drift
+over a take): toes, which skim the floor mid-swing, would count the swing as contact. The first
+and last frames of a contact that still move faster than the skating speed (at most
+``LANDING_S`` each) are the foot landing and leaving, not sliding. Everything is vectorised over
+frames; ``of_clip`` reads a clip in chunks so memory stays bounded however long it is.
 """
 
 from __future__ import annotations
@@ -34,6 +34,9 @@ CONTACT_H = 0.03  # the same two thresholds where the units are unknown, in figu
 SKATE_H_S = 0.3
 _FOOT_WORDS = ("foot", "toe", "ankle", "heel")
 _REST_PERCENTILE = 2.0  # a point's resting height: this low percentile of its heights (noise-proof)
+_REST_WINDOW_S = 0.75  # ...or, where higher, its lowest within this long either side (feet drift;
+# a walk's step is ~1 s, so every stance falls in the window)
+_REST_REACH = 2.0  # ...but at most this many contact heights above the percentile
 LANDING_S = 0.15  # at most this long at each end of a contact, a still-fast foot is landing or leaving
 _SAMPLE = 4096  # frames looked at for the floor and the resting heights (evenly spread)
 
@@ -150,14 +153,34 @@ def detect(tops: np.ndarray, feet: tuple[Foot, ...], up: np.ndarray, fps: float,
     limits = limits or thresholds(figure_height)
     up = np.asarray(up, float)
     height = tops @ up  # (F, K)
-    pick = np.unique(np.linspace(0, len(tops) - 1, min(len(tops), _SAMPLE)).astype(int))
-    clearance = height - np.percentile(height[pick], _REST_PERCENTILE, axis=0)
+    clearance = height - _resting(height, fps, _REST_REACH * limits.contact)
     speed = _speed(tops - height[:, :, None] * up, fps)
     near = clearance < limits.contact
     landing = max(1, round(LANDING_S * fps))
     fast = speed > limits.skate
     contact = near & ~_moving_ends(near, fast, landing) & ~_moving_ends(near[::-1], fast[::-1], landing)[::-1]
     return Contacts(feet, fps, figure_height, limits, clearance, speed, contact)
+
+
+def _resting(height: np.ndarray, fps: float, reach: float) -> np.ndarray:
+    """(F, K) each frame's resting height of each foot: the lowest it comes within
+    ``_REST_WINDOW_S`` either side (a capture's feet drift over a take: its later steps must not
+    float above the first ones' rest), held between the whole clip's resting height (a low
+    percentile, as a glitch frame must not sink the rest) and ``reach`` above it (a foot held up
+    that long is not resting)."""
+    pick = np.unique(np.linspace(0, len(height) - 1, min(len(height), _SAMPLE)).astype(int))
+    base = np.percentile(height[pick], _REST_PERCENTILE, axis=0)
+    block = max(1, round(fps / 4))  # lows taken per quarter second, then over the window
+    blocks = -(-len(height) // block)
+    lows = np.pad(height, ((0, blocks * block - len(height)), (0, 0)), mode="edge").reshape(blocks, block, -1).min(1)
+    w = max(1, round(_REST_WINDOW_S * fps / block))
+    padded = np.pad(lows, ((w, w), (0, 0)), mode="edge")
+    around = np.lib.stride_tricks.sliding_window_view(padded, 2 * w + 1, axis=0).min(axis=-1)
+    at = np.clip((np.arange(len(height)) + 0.5) / block - 0.5, 0, blocks - 1)  # in blocks, from their middles
+    lo = np.floor(at).astype(int)
+    share = (at - lo)[:, None]
+    local = (1 - share) * around[lo] + share * around[np.minimum(lo + 1, blocks - 1)]
+    return np.clip(local, base, base + reach)
 
 
 def _moving_ends(near: np.ndarray, fast: np.ndarray, most: int) -> np.ndarray:

@@ -30,6 +30,20 @@ def _walk(name: str) -> bvhrender.Clip:
     return bvhrender.load(path)
 
 
+def test_a_walk_whose_feet_drift_up_still_finds_every_later_step():
+    """The fixture walk, its positions lifted by 4 cm over the take (as drifting mocap does):
+    each foot's steps are the same as without the drift, where a rest height from the whole
+    clip lost the later ones to it."""
+    clip = bvhrender.load(WALK)
+    pos, up = clip.world_positions(), clip.up_vector()
+    drift = np.linspace(0.0, 4.0, len(pos))[:, None, None] * up  # centimetres, as the file's units
+    names, parents, h = clip.names, clip.parents, clip.figure_height()
+    still, drifting = (contacts.of_positions(p, names, parents, up, clip.fps, h) for p in (pos, pos + drift))
+    later = slice(len(pos) // 2, None)
+    assert still.contact[later].sum() > 20
+    assert (drifting.contact[later] == still.contact[later]).mean() > 0.95
+
+
 @pytest.mark.parametrize("name", sorted(WALKS))
 def test_planted_feet_are_found_on_real_walks_and_none_mid_swing(name):
     clip = _walk(name)
