@@ -80,10 +80,9 @@ def test_a_report_that_cannot_be_written_is_an_output_error(tmp_path, case):
     ({"jobs": 0}, "jobs"), ({"device": "gpu"}, "device"), ({"device": -1}, "device"), ({"device": 10**6}, "device"),
     ({"report": "IN"}, "report"), ({"report": "IN/missing/run.json"}, "report"),
     ({"report": "IN/take.bvh"}, "report"), ({"report": "OUT/take.mp4"}, "report"),
-    # with a gallery: its page, a poster, the runs' records
-    ({"report": "OUT/index.html", "gallery": True}, "report"), ({"report": "OUT/take.poster.png", "gallery": True},
-                                                                 "report"),
-    ({"report": "OUT/.bvhrender/r.json", "gallery": True}, "report"),
+    # a gallery's page, a poster, the runs' records (a poster or a record an earlier --gallery left)
+    ({"report": "OUT/index.html", "gallery": True}, "report"), ({"report": "OUT/take.poster.png"}, "report"),
+    ({"report": "OUT/.bvhrender/r.json"}, "report"),
 ])
 def test_usage_errors_come_before_any_work(tmp_path, kwargs, field):
     src, out = tmp_path / "in", tmp_path / "out"

@@ -160,7 +160,9 @@ def test_a_stop_signal_leaves_only_complete_outputs(tmp_path, how):
     done = tree(out)
     assert 0 < len(done) < len(captures), done
     assert temporaries(out) == [] and empty_folders(out) == []
-    records = json.loads(report.read_text())["files"]  # what the run had heard of (a worker may finish unheard)
+    doc = json.loads(report.read_text())
+    records = doc["files"]  # what the run had heard of (a worker may finish unheard)
+    assert doc["summary"]["stopped"] is True
     reported = {os.path.relpath(r["output"], out) for r in records if r["status"] == "rendered"}
     assert reported and reported <= set(done)
     assert_complete(out, src)

@@ -27,7 +27,7 @@ from ..errors import OptionError
 from ..options import ReadOptions, RenderOptions, build
 from ..readers import TOGETHER
 from . import plan
-from .plan import Job
+from .plan import Job, poster_of
 from .pool import Pool, stoppable
 from .report import (
     FAILED,
@@ -216,9 +216,9 @@ def run(
         records.append(record)
         on_record(record)
 
-    def reported() -> Summary:
+    def reported(stopped: bool = False) -> Summary:
         records.sort(key=lambda r: (os.fsencode(r.input), r.sample or ""))
-        summary = Summary.of(records, time.perf_counter() - started)
+        summary = Summary.of(records, time.perf_counter() - started, stopped)
         if report is not None:
             write_report(report, records, summary)
         return summary
@@ -229,7 +229,7 @@ def run(
                     on_frames or (lambda n: None), settled)
     except BaseException:  # stopped (Ctrl-C, a signal): the report says what was done, then the stop goes on
         with contextlib.suppress(Exception):
-            reported()
+            reported(stopped=True)
         raise
     finally:
         plan.remove_empty(made)
@@ -240,16 +240,17 @@ def run(
 
 
 def _replaced_by_report(the_plan: plan.Plan, report: Path, out_dir: Path, gallery: bool) -> str | None:
-    """What a report written at ``report`` would replace, in words: an input or an output, or
-    with ``gallery`` the page, a poster or the runs' kept reports (``report.FOLDER``)."""
-    if (replaced := the_plan.replaces(report)) is not None or not gallery:
+    """What a report written at ``report`` would replace, in words: an input or an output, a
+    poster or the runs' kept reports (``report.FOLDER``), or the page (with ``gallery``, or one
+    there from an earlier run)."""
+    if (replaced := the_plan.replaces(report)) is not None:
         return replaced
     real = os.path.realpath(report)
-    if real == os.path.realpath(out_dir / PAGE):
+    if real == os.path.realpath(out_dir / PAGE) and (gallery or report.is_file()):
         return "the gallery's page"
     if files.inside(report, out_dir / FOLDER):
         return "the gallery's record of the runs"
-    posters = (p for job in the_plan.jobs for p in job.posters if p is not None)
+    posters = (poster_of(output) for job in the_plan.jobs for output in job.outputs)  # this run's or an earlier one's
     return next((f"the poster {p!r}" for p in posters if os.path.realpath(p) == real), None)
 
 

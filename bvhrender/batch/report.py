@@ -81,28 +81,30 @@ def failure(input: str, output: str | None, error: BaseException | str, seconds:
 
 @dataclass(frozen=True)
 class Summary:
-    """The counts of a run, and its wall time."""
+    """The counts of a run, its wall time, and whether it was stopped before the end (Ctrl-C, a
+    signal: then the counts are of what it heard was done)."""
 
     rendered: int
     skipped: int
     failed: int
     frames: int
     seconds: float
+    stopped: bool = False
 
     @classmethod
-    def of(cls, records: Iterable[Record], seconds: float) -> Summary:
+    def of(cls, records: Iterable[Record], seconds: float, stopped: bool = False) -> Summary:
         records = list(records)
         count = {status: sum(r.status == status for r in records) for status in (RENDERED, SKIPPED, FAILED)}
         frames = sum(r.frames for r in records if r.status == RENDERED)  # a skipped file's are an earlier run's
-        return cls(**count, frames=frames, seconds=seconds)
+        return cls(**count, frames=frames, seconds=seconds, stopped=stopped)
 
     @property
     def fps(self) -> float:
         return self.frames / self.seconds if self.seconds > 0 else 0.0
 
     def line(self) -> str:
-        return (f"rendered {self.rendered}, skipped {self.skipped}, failed {self.failed} in "
-                f"{self.seconds:.1f} s ({self.frames} frames, {self.fps:.1f} frames/s)")
+        return (f"{'stopped after: ' if self.stopped else ''}rendered {self.rendered}, skipped {self.skipped}, "
+                f"failed {self.failed} in {self.seconds:.1f} s ({self.frames} frames, {self.fps:.1f} frames/s)")
 
 
 def check_writable(path: str | os.PathLike) -> None:
