@@ -149,13 +149,19 @@ class Scene:
         self.fps = self.timelines[0].fps
         self.length = max(t.length for t in self.timelines)
 
+    def _file_up(self, clip: Motion) -> np.ndarray:
+        """The clip's up, in its own axes: the axis ``up`` gives (``auto``: its own), pointing
+        from its feet to its head (``Motion.up_vector``) where that is the axis it has."""
+        axis = clip.up_axis() if self.options.up == "auto" else self.options.up
+        return clip.up_vector() if axis == clip.up_axis() else camera.UP[axis]
+
     def _turn(self, clip: Motion) -> np.ndarray | None:
         """The rotation from ``clip``'s axes to the scene's (None: none): its up axis to the
         scene's, a figure upside down (``Motion.upside_down``) half a turn upright first."""
-        auto = self.options.up == "auto"
-        axis = clip.up_axis() if auto else self.options.up
+        up = self._file_up(clip)
+        axis = "yz"[int(abs(up[2]) > 0)]
         turn = None if axis == self.up else _TURN[(axis, self.up)]
-        if auto and clip.upside_down():
+        if up.sum() < 0:
             turn = _UPRIGHT if turn is None else turn @ _UPRIGHT
         return turn
 
@@ -190,7 +196,7 @@ class Scene:
             side = np.zeros_like(side) if self.overlay else side
             color = parse_color(o.color if i == 0 or not self.overlay else _PALETTE[(i - 1) % len(_PALETTE)])
             if o.style == "body":
-                up = c.up_vector() if o.up == "auto" else camera.UP[o.up]  # in the file's axes, as the mesh is
+                up = self._file_up(c)  # in the file's axes, as the mesh is
                 self.bodies.append(body.for_clip(c, self._to_scene(i), up, side, color, texture, height=o.height))
                 self.figures.append(self.bodies[-1].figure)
             else:

@@ -301,6 +301,8 @@ def test_a_figure_upside_down_is_drawn_upright(tmp_path):
     assert np.allclose(flipped.up_vector(), [0.0, -1.0, 0.0])
     a, b = (next(bvhrender.frames(c, indices=[20], width=160, height=120)) for c in (upright, flipped))
     assert np.array_equal(a, b)
+    given = next(bvhrender.frames(flipped, indices=[20], width=160, height=120, up="y"))  # the axis it has: upright
+    assert np.array_equal(given, a)
     assert contacts.of_clip(flipped).summary() == contacts.of_clip(upright).summary()
     np.save(tmp_path / "down.npy", walk * [1.0, -1.0, -1.0])
     result = run_bvhrender("info", tmp_path / "down.npy")
