@@ -330,6 +330,7 @@ class RenderOptions(_Options):
 def _title(value: Any) -> str | tuple[str, ...]:
     """A title, or a list of them (one per frame of the first clip, as research code captions a
     motion whose text changes partway) as a tuple."""
+    value = value.tolist() if isinstance(value, np.ndarray) else value  # an array of prompts, or of one
     texts = value if isinstance(value, (list, tuple)) else (value,)
     if not all(isinstance(t, str) and len(t) <= MAX_TITLE for t in texts):
         raise OptionError("title", f"must be text of at most {MAX_TITLE} characters, or a list of such texts, "

@@ -432,8 +432,8 @@ def _check_distance(distance: float | None, size: float) -> None:
 def _check_titles(title: str | tuple[str, ...] | None, clip: Motion) -> None:
     """``OptionError`` for titles per frame that are not one for each frame of the first clip."""
     if title is not None and not isinstance(title, str) and len(title) != len(clip):
-        raise OptionError("title", f"{len(title)} titles for the {len(clip)} frames of {_where(clip)}: "
-                                   "give one per frame")
+        raise OptionError("title", f"{len(title)} title{'s' if len(title) != 1 else ''} for the {len(clip)} frames of "
+                                   f"{_where(clip)}: give one per frame")
 
 
 def _where(clip: Motion) -> str:

@@ -60,6 +60,7 @@ def load(path: str | os.PathLike, frames: int, where: str) -> np.ndarray:
         raise RenderError(f"{where}: the targets in {os.fspath(path)} have {len(array)} frames, the clip {frames}")
     out = np.asarray(array, np.float64).reshape(-1, *array.shape[-2:])
     if np.isinf(out).any():  # NaN is "no target"; an infinity is no place
-        frame = int(np.flatnonzero(np.isinf(out).any(axis=(1, 2)))[0])
-        raise RenderError(f"{os.fspath(path)}: an infinite target in frame {frame} (NaN marks no target)")
+        frame, k = (int(i) for i in np.argwhere(np.isinf(out).any(axis=2))[0])
+        where_in = f"target {k}" + (f" of frame {frame}" if array.ndim == 3 else "")
+        raise RenderError(f"{os.fspath(path)}: {where_in} is infinite (NaN marks no target)")
     return out

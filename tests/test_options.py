@@ -54,6 +54,7 @@ def test_options_round_trip_through_a_dict():
     assert RenderOptions.from_dict(doc) == o
     titled = RenderOptions(title=["a person walks", "then stops"])  # one per frame: a list (JSON's) as a tuple
     assert titled.title == ("a person walks", "then stops") and RenderOptions.from_dict(titled.to_dict()) == titled
+    assert RenderOptions(title=np.array(["a person walks", "then stops"])) == titled  # as an .npz holds prompts
     with pytest.raises(OptionError, match="did you mean 'width'"):
         RenderOptions.from_dict({**doc, "wdth": 3})
     with pytest.raises(OptionError):

@@ -204,12 +204,16 @@ def test_targets_are_markers_where_given_and_a_path_joins_them(walk, tmp_path):
     scene = bvhrender.prepare(walk, width=160, height=120, targets=str(per_frame))
     assert len(scene.frame(10).tiles[0].rows) == len(scene.figures[0])
     assert len(scene.frame(40).tiles[0].rows) == len(scene.figures[0]) + 3
-    moving[60, 1] = np.inf  # no place: refused, where NaN would be no target
+    moving[60, 1] = np.inf  # target 1 has no place: refused, where NaN would be no target
     np.save(per_frame, moving)
-    with pytest.raises(bvhrender.RenderError, match="an infinite target in frame 60"):
+    with pytest.raises(bvhrender.RenderError, match="target 1 of frame 60 is infinite"):
         bvhrender.prepare(walk, width=160, height=120, targets=str(per_frame))
-    result = run_bvhrender(WALK, "-o", tmp_path / "t.mp4", "--targets-path")
-    assert_one_line_error(result, "--targets-path", "give --targets too", status=2)
+    np.save(fixed, np.array([[0.0, 0.0, 0.0], [1.0, np.inf, 0.0]]))
+    with pytest.raises(bvhrender.RenderError, match=r"fixed.npy: target 1 is infinite"):
+        bvhrender.prepare(walk, width=160, height=120, targets=str(fixed))
+    for command in ((), ("sheet",), ("onion",)):
+        result = run_bvhrender(*command, WALK, "-o", tmp_path / ("t.png" if command else "t.mp4"), "--targets-path")
+        assert_one_line_error(result, "--targets-path", "give --targets too", status=2)
 
 
 def test_batch_takes_targets_per_capture_and_a_bad_one_fails_that_file_alone(tmp_path):

@@ -242,6 +242,7 @@ def sheet_command(clip: str, output: str, frames: int | tuple[int, ...], every, 
     """Put key frames of CLIP side by side (or in a grid) in one labelled PNG."""
     from .. import sheet
 
+    requires("targets_path", options.targets, "--targets", "joins the targets")
     count, picks = _frames_or_every(frames, every)
     width, height = sheet.write_sheet(clip, output, options, read, count=count, frames=picks,
                                       every=every, columns=columns, styles=list(styles) if styles else None,
@@ -266,6 +267,7 @@ def onion_command(clip: str, output: str, frames: int | tuple[int, ...], every, 
     (add --trail root for the path walked)."""
     from ..onionskin import onion
 
+    requires("targets_path", options.targets, "--targets", "joins the targets")
     count, picks = _frames_or_every(frames, every)
     image = onion(clip, output, options, read=read, count=None if every is not None else count, frames=picks,
                   every=every, fade=fade, device=device)
