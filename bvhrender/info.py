@@ -47,7 +47,7 @@ def describe(clip: Motion) -> dict[str, Any]:
         orders = Counter("".join(c[0] for c in sk.channels[j] if c.endswith("rotation")) or "-" for j in joints)
         out.update(channels=sk.num_channels, rotation_orders=dict(orders.most_common()))
     if isinstance(clip, JointClip):
-        out.update(skeleton=clip.rig_reason, fps_source=clip.fps_reason, caption=clip.caption)
+        out.update(skeleton=clip.rig_reason, fps_source=clip.fps_reason, caption=clip.caption, sample=clip.part)
     out.update({
         "frames": clip.num_frames,
         "frame_time": clip.frame_time,
@@ -86,7 +86,7 @@ def format_text(summary: dict[str, Any]) -> str:
     """The human-readable form of ``describe``'s dict."""
     fmt = lambda v: np.array2string(np.asarray(v), precision=3, suppress_small=True, separator=", ")  # noqa: E731
     lines = [
-        f"file:        {summary['file']}",
+        f"file:        {summary['file']}" + (f" (sample {summary['sample']})" if summary.get("sample") else ""),
         f"joints:      {summary['joints']} ({summary['end_sites']} end sites, roots: {', '.join(summary['roots'])})",
     ]
     if "channels" in summary:

@@ -230,6 +230,11 @@ def test_info_says_which_skeleton_and_rate_and_why(cli, walk_npy):
     assert "20 fps (t2m's dataset rate" in result.stdout and "metres" in result.stdout
     doc = json.loads(cli("info", walk_npy, "--json").stdout)
     assert doc["kind"] == "joints" and doc["joints"] == 22 and doc["skeleton"].startswith("t2m")
+    assert doc["sample"] is None and "(sample" not in result.stdout
+    results = walk_npy.parent / "results.npy"
+    np.save(results, mdm_results(samples=2, repetitions=1, frames=6))
+    text = cli("info", results).stdout  # a block per sample, each saying which
+    assert f"file:        {results} (sample 00)" in text and f"file:        {results} (sample 01)" in text
 
 
 def test_from_joints_wraps_an_array_without_touching_it():

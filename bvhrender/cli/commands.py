@@ -69,7 +69,7 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
               help="The frame size the render's camera is judged at (--camera auto depends on it).")
 def info_command(clip: str, read: ReadOptions, as_json: bool, with_contacts: bool, size: tuple[int, int]) -> None:
     """Describe CLIP (.bvh, .npy or .npz): joints, channels or skeleton, frames, frame rate,
-    bounds, up axis, units and the camera a render takes; every sample of a file of several.
+    bounds, up axis, units and the camera a render takes; every sample of a file of several, each named.
     ``--contacts``: the feet too."""
     from ..info import camera_choice, contacts, describe, format_contacts, format_text
     from ..readers import load
