@@ -266,6 +266,9 @@ def test_calls_given_no_renderer_share_one_per_thread_and_free_large_frames(walk
     write_sheet(walk, tmp_path / "s.png", RenderOptions(width=64, height=48), count=2)
     bvhrender.onion(walk, width=2400, height=1800, count=2)
     assert gl.shared() is kept and kept.ctx is not None and kept.width * kept.height <= 16 * 16
+    with gl.Renderer(64, 48) as own:  # a renderer of the caller's keeps its frame, to be read
+        bvhrender.onion(walk, width=2400, height=1800, count=2, renderer=own)
+        assert (own.width, own.height) == (2400, 1800) and own.rgb().shape == (1800, 2400, 3)
     assert np.array_equal(next(bvhrender.frames(walk[:3], width=64, height=48)), first)
     other = []
     thread = threading.Thread(target=lambda: other.append(gl.shared()))

@@ -61,6 +61,7 @@ class Renderer:
     def __init__(self, width: int = 1280, height: int = 720, msaa: int = 0, *, device: int | None = None):
         self.device = default_device() if device is None else device
         self.ctx = None
+        self._kept = False  # this thread's shared one (``shared``), trimmed after each call
         try:
             # A stop signal raised inside the driver's start-up or a shader's compilation (Python
             # callbacks under C) once crashed the process: it waits until they are done.
@@ -122,9 +123,10 @@ class Renderer:
         self.width, self.height, self.msaa = width, height, msaa
 
     def trim(self) -> None:
-        """Free the frame buffers if they are large (more than ``_KEPT_PIXELS``): what a renderer
-        kept between calls (``shared``) does after each, so one 8K still does not hold ~1 GB."""
-        if self.ctx is not None and self.width * self.height > _KEPT_PIXELS:
+        """Of a renderer kept between calls (``shared``), free the frame buffers if they are large
+        (more than ``_KEPT_PIXELS``), as it does after each call, so one 8K still does not hold
+        ~1 GB; a renderer of the caller's own is left as it is (its frame may still be read)."""
+        if self._kept and self.ctx is not None and self.width * self.height > _KEPT_PIXELS:
             self.resize(16, 16, 0)
 
     @property
@@ -213,6 +215,7 @@ def shared(device: int | None = None) -> Renderer:
     key = default_device() if device is None else device
     if kept.get(key) is None or kept[key].ctx is None:
         kept[key] = Renderer(16, 16, device=key)
+        kept[key]._kept = True
     return kept[key]
 
 
