@@ -376,8 +376,13 @@ def open_sink(
     if not fps > 0:
         raise OptionError("fps", f"must be positive, not {fps}")
 
+    # One filter thread: ffmpeg's RGB to yuv420p conversion split across threads cost more CPU
+    # than it saved, and x264 or the renderer wants the other CPUs anyway (measured on 2 CPUs,
+    # ffmpeg's CPU a 640x480 frame: RGBA 6.7 -> 5.7 ms, wall time 13% less; rgb24 6.1 -> 5.8;
+    # yuv420p, which needs no conversion, the same; GIF and PNG a little less).
     args = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-loglevel", "error", "-nostats", "-y",
-            "-f", "rawvideo", "-pix_fmt", fmt, "-s", f"{width}x{height}", "-framerate", _frame_rate(fps)]
+            "-filter_threads", "1", "-f", "rawvideo", "-pix_fmt", fmt, "-s", f"{width}x{height}",
+            "-framerate", _frame_rate(fps)]
     if fmt == "yuv420p":
         args += ["-colorspace", yuv.COLORSPACE, "-color_range", yuv.RANGE]
     args += ["-i", "pipe:0"]
