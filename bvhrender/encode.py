@@ -48,6 +48,7 @@ _QUEUE_FRAMES = 3  # frames in flight between the caller and the writer thread
 _STDERR_KEEP = 4096  # bytes kept of the start of ffmpeg's stderr, where the cause is
 _LOG_PREFIX = re.compile(r"^(\[[^\]]* @ 0x[0-9a-f]+\] *)+")  # "[libx264 @ 0x55d...] "
 _PATTERN = re.compile(r"%(0?)(\d*)d")
+_CONVERSION = re.compile(r"%[-+#0-9.]*[a-zA-Z]")  # what reads as a printf pattern: "%s", "%5d", "%05i"
 _MAX_DIGITS = 10  # a frame number's printf width: 2**31 frames fit in 10 digits
 
 
@@ -77,7 +78,7 @@ class Output:
                               "(a PNG sequence is a pattern such as frames/%05d.png)")
         patterns = _PATTERN.findall(name)
         sequence = ext == "png" and len(patterns) == 1 and "%" not in _PATTERN.sub("", name)
-        if "%" in name and ext == "png" and not sequence:  # a video's name is its name: "50%.mp4"
+        if ext == "png" and not sequence and _CONVERSION.search(name):  # else a "%" is itself: "50% done.png"
             raise OutputError(f"bad frame pattern in {name!r}: use one %d or %05d-style number in a .png name")
         if sequence:
             width = int(patterns[0][1] or 0)

@@ -193,7 +193,13 @@ def test_a_percent_sign_in_a_folder_or_a_videos_name_is_itself(tmp_path):
             for f in frames:
                 sink.write(f)
     assert listing(tmp_path / "y 50%") == listing(tmp_path / "x%d") == ["00000.png", "00001.png"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["50%.mp4", "x%d", "y 50%"]
+    with open_sink(tmp_path / "50% done.png", W, H, 30, input_format="rgb24") as sink:  # a still: no pattern
+        sink.write(frames[1])
+    assert iio.imread(tmp_path / "50% done.png").min() == 255
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["50% done.png", "50%.mp4", "x%d", "y 50%"]
+    for bad in ("f%d_%d.png", "100%_%04d.png"):  # a pattern and more: which number goes where is unclear
+        with pytest.raises(OutputError, match="bad frame pattern"):
+            Output.parse(tmp_path / bad)
 
 
 def test_png_sequence(tmp_path):
