@@ -26,7 +26,7 @@ from .errors import OptionError
 STYLES = ("bones", "points", "sticks", "points+sticks", "body")
 CAMERAS = ("auto", "fit", "follow", "fixed")
 VIEWS = ("front", "back", "left", "right", "side", "top", "three-quarter")  # side: from the left
-UPS = ("auto", "y", "z")
+UPS = ("auto", "y", "z", "-y", "-z")  # "-y": the head points down Y (a camera's coordinates)
 LAYOUTS = ("side", "overlay", "grid")
 FLOORS = ("auto", "lowest")  # the level the feet stand on; under the lowest point of the clip
 READINGS = ("auto", "add", "replace")
@@ -399,6 +399,9 @@ class ReadOptions(_Options):
 
     def __post_init__(self) -> None:
         _choice("positions", self.positions, READINGS)
+        for name in ("skeleton", "mean", "std"):  # files: a Path is one too
+            if isinstance(getattr(self, name), PathLike):
+                object.__setattr__(self, name, fspath(getattr(self, name)))
         for name in ("skeleton", "key", "mean", "std"):
             value = getattr(self, name)
             if value is not None and (not isinstance(value, str) or not value.strip()):

@@ -109,7 +109,7 @@ class Scene:
         self.clips = [clips] if isinstance(clips, Motion) else list(clips)
         self._clock(max_fps)
         _check_titles(o.title, self.clips[0])
-        self.up = self.clips[0].up_axis() if o.up == "auto" else o.up
+        self.up = self.clips[0].up_axis() if o.up == "auto" else o.up.lstrip("-")
         self.upv = camera.UP[self.up]
         self._turns = [self._turn(c) for c in self.clips]
         self._origin = np.zeros(3)
@@ -151,8 +151,12 @@ class Scene:
 
     def _file_up(self, clip: Motion) -> np.ndarray:
         """The clip's up, in its own axes: the axis ``up`` gives (``auto``: its own), pointing
-        from its feet to its head (``Motion.up_vector``) where that is the axis it has."""
-        axis = clip.up_axis() if self.options.up == "auto" else self.options.up
+        from its feet to its head (``Motion.up_vector``) where that is the axis it has, or down
+        it for ``-y`` and ``-z`` (a figure whose names do not show its head and feet)."""
+        up = self.options.up
+        if up.startswith("-"):
+            return -camera.UP[up[1:]]
+        axis = clip.up_axis() if up == "auto" else up
         return clip.up_vector() if axis == clip.up_axis() else camera.UP[axis]
 
     def _turn(self, clip: Motion) -> np.ndarray | None:

@@ -307,3 +307,27 @@ def test_a_figure_upside_down_is_drawn_upright(tmp_path):
     np.save(tmp_path / "down.npy", walk * [1.0, -1.0, -1.0])
     result = run_bvhrender("info", tmp_path / "down.npy")
     assert result.returncode == 0 and "up axis:     Y, head downwards (drawn upright)" in result.stdout, result.stderr
+
+
+def test_up_minus_y_turns_upright_a_figure_whose_names_show_no_head(tmp_path):
+    """A rig of plain joint names gives no head or feet to find down in Y: ``--up -y`` says so,
+    and the figure is drawn as the same motion upright is; the reading is kept by ``check``."""
+    from bvhrender.skeletons import PRESETS
+
+    from motion_synth import t2m_walk
+
+    walk = t2m_walk(30)
+    rig = tmp_path / "rig.json"
+    rig.write_text(json.dumps({"names": [f"j{i}" for i in range(22)], "parents": list(PRESETS["t2m"].parents)}))
+    np.save(tmp_path / "up.npy", walk)
+    np.save(tmp_path / "down.npy", walk * [1.0, -1.0, -1.0])
+    down = bvhrender.load(tmp_path / "down.npy", skeleton=rig)
+    assert not down.upside_down()  # nothing to tell it by
+    for name, up in (("up", "auto"), ("down", "-y")):
+        result = run_bvhrender(tmp_path / f"{name}.npy", "--skeleton", rig, "--up", up, "--start", "1",
+                               "-o", tmp_path / f"{name}.png", "--size", "160x120")
+        assert result.returncode == 0, result.stderr
+    upright, turned = (iio.imread(tmp_path / f"{name}.png") for name in ("up", "down"))
+    assert np.array_equal(upright, turned)
+    flipped = next(bvhrender.frames(down, indices=[20], width=160, height=120))  # auto: as stored, head down
+    assert not np.array_equal(flipped, next(bvhrender.frames(down, indices=[20], width=160, height=120, up="-y")))

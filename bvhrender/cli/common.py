@@ -52,7 +52,8 @@ PICTURE: list[Spec] = [
                                        help="Several clips in different units: bring them to the first clip's "
                                             "(by the unit their heights suggest, else by height).")),
     (("--up",), dict(type=click.Choice(UPS), default=_DEFAULTS.up, show_default=True,
-                     help="The up axis of the capture.")),
+                     help="The up axis of the capture; -y or -z: its head points down that axis "
+                          "(camera coordinates), and it is drawn upright.")),
     (("--bg", "background"), dict(type=params.COLOR, default=_DEFAULTS.background, show_default=True,
                                   help="Background colour (#rrggbb or a name).")),
     (("--color",), dict(type=params.COLOR, default=_DEFAULTS.color, show_default=True,
