@@ -33,17 +33,16 @@ def fit(text: str, width: int, scale: int, keep: int = 0) -> str:
     return text[: room - 3] + "..." if room > 3 else text[:room]
 
 
-def tile_name(name: str, view: str | None, width: int, scale: int, keep: int = 0) -> str:
-    """A tile's label, its clip's name and view (``walk: side``) at most ``width`` pixels wide
-    with room for ``keep`` more characters: the name is shortened first, and left out when less
-    than three of its letters would show, the view alone shortened last."""
-    if not view:
-        return fit(name, width, scale, keep)
-    suffix = f": {view}"
-    room = (width // scale + 1) // ADVANCE - keep - len(suffix)
-    if len(name) <= room or room >= 6:  # three letters and "..."
-        return fit(name, width, scale, keep + len(suffix)) + suffix
-    return fit(view, width, scale, keep)
+def tile_names(names: list[str], views: list[str | None], widths: list[int], scale: int,
+               keeps: list[int]) -> list[str]:
+    """Each tile's label, its clip's name and view (``walk: side``) at most its ``widths``
+    pixels wide with room for ``keeps`` more characters: the name is shortened first, and where
+    less than three of its letters would show in any tile, every tile shows its view alone
+    (tiles of one render read alike), shortened last."""
+    room = [(w // scale + 1) // ADVANCE - k - len(f": {v}") for w, k, v in zip(widths, keeps, views)]
+    named = all(len(n) <= r or r >= 6 for n, v, r in zip(names, views, room) if v)  # three letters and "..."
+    return [fit(n, w, scale, k + len(f": {v}")) + f": {v}" if v and named else fit(v or n, w, scale, k)
+            for n, v, w, k in zip(names, views, widths, keeps)]
 
 
 def wrap(text: str, width: int, scale: int, lines: int = MAX_CAPTION_LINES) -> str:
@@ -125,13 +124,14 @@ class Labels:
                                         TEXT_COLOR))
             return
         named = len(tiles) > 1 or stamped
-        for vp, group, view in tiles:
+        keeps = [len("  " + stamp(clocks[group[0]], length - 1)) if stamped else 0 for _, group, _ in tiles]  # widest
+        labels = tile_names([names[group[0]] for _, group, _ in tiles], [view for _, _, view in tiles],
+                            [vp[2] - 2 * margin for vp, _, _ in tiles], sc, keeps)
+        for (vp, group, _), name in zip(tiles, labels):
             i = group[0]
             room = vp[2] - 2 * margin
             y = max(vp[1] + 5 * sc, top if vp[1] == 0 else 0)
             if named:
-                keep = len("  " + stamp(clocks[i], length - 1)) if stamped else 0  # the widest stamp
-                name = tile_name(names[i], view, room, sc, keep)
                 mask = text_mask(name + ("  " if stamped else ""), sc) if name else None
                 self.parts.append(_Part(vp[0] + margin, y, mask, clocks[i] if stamped else None, room, TEXT_COLOR))
                 y += LINE_HEIGHT * sc

@@ -273,10 +273,13 @@ def test_clips_in_one_unit_are_not_rescaled_and_distances_are_the_first_clips():
 
 def test_a_narrow_tiles_label_drops_the_clip_name_before_cutting_the_view():
     from bvhrender.font import ADVANCE
-    from bvhrender.labels import tile_name
+    from bvhrender.labels import tile_names
 
     def width(chars: int) -> int:
         return chars * ADVANCE - 1
+
+    def tile_name(name, view, w, scale, keep=0):
+        return tile_names([name], [view], [w], scale, [keep])[0]
 
     assert tile_name("walk01", "side", width(40), 1) == "walk01: side"
     assert tile_name("walk01_sci_e007", "side", width(15), 1) == "walk01...: side"
@@ -286,6 +289,12 @@ def test_a_narrow_tiles_label_drops_the_clip_name_before_cutting_the_view():
     for chars in range(1, 30):  # never a bare ": view", never wider than the tile
         label = tile_name("bvhtoolbox_walk", "three-quarter", width(chars), 1, keep=2)
         assert not label.startswith(":") and len(label) <= max(chars - 2, 0)
+    # tiles of one render read alike: where one has no room for the name, none shows it
+    views = ["front", "three-quarter"]
+    assert tile_names(["walk01_sci_e007"] * 2, views, [width(22)] * 2, 1, [0, 0]) == [
+        "walk01_sci_e007: front", "walk...: three-quarter"]
+    assert tile_name("walk01_sci_e007", "front", width(20), 1) == "walk01_sci...: front"  # alone, it fits
+    assert tile_names(["walk01_sci_e007"] * 2, views, [width(20)] * 2, 1, [0, 0]) == views
 
 
 def test_a_figure_upside_down_is_drawn_upright(tmp_path):
