@@ -36,6 +36,7 @@ PAPER = 255
 INK = (40, 40, 40)
 KEY_FRAMES = 4  # key frames when none are chosen
 MAX_PANELS = 500  # more is a typo, not a figure for a paper
+ROW_PANELS = 8  # panels a row takes when no columns are given; more wrap into rows about as full
 MAX_PIXELS = 200_000_000  # 600 MB of RGB: more is a typo too
 
 
@@ -131,6 +132,14 @@ def keyframes(length: int, fps: float, *, count: int | None = None, frames: Sequ
     return make()
 
 
+def default_columns(panels: int) -> int:
+    """Panels per row when none are asked for: all in one up to ``ROW_PANELS``, else as few
+    rows as that allows, filled alike (12 panels: two rows of 6), so that a long clip's every
+    frame or ``--every 0.5s`` is not one image thousands of pixels wide."""
+    rows = -(-panels // ROW_PANELS)
+    return -(-panels // rows)
+
+
 def _whole(field: str, value: object, low: int) -> int:
     if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < low:
         raise OptionError(field, f"must be a whole number, at least {low}, got {value!r}")
@@ -186,8 +195,8 @@ def write_sheet(
     device: int | None = None,
 ) -> tuple[int, int]:
     """Write ``source``'s key-frame sheet to ``output``, one PNG, atomically; returns its
-    (width, height). Key frames: see ``keyframes``; ``columns``: panels per row (default all
-    in one); ``styles``: one block of rows each (default ``options.style``). Everything is
+    (width, height). Key frames: see ``keyframes``; ``columns``: panels per row (default
+    ``default_columns``); ``styles``: one block of rows each (default ``options.style``). Everything is
     checked before the first panel is drawn."""
     target = png_target(output, source)
     chosen = _styles(styles, options.style)
@@ -196,7 +205,7 @@ def write_sheet(
     clip = source if isinstance(source, Motion) else load_one(source, read)
     first = Scene(clip, _styled(options, chosen[0]))
     picks = keyframes(first.length, first.fps, count=count, frames=frames, every=every, styles=len(chosen))
-    per_row = min(columns or len(picks), len(picks))
+    per_row = min(columns or default_columns(len(picks)), len(picks))
     block = -(-len(picks) // per_row)  # rows per style
     rows: list[list[list[str]]] = []
     for style in chosen:

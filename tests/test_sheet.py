@@ -116,6 +116,17 @@ def test_a_sheet_of_four_in_a_row(clip, tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["sheet.png", "walk.bvh"]  # no temporaries
 
 
+@pytest.mark.parametrize("count, shape", [(8, (1, 8)), (12, (2, 6)), (17, (3, 6)), (500, (8, 8))])
+def test_many_panels_wrap_into_rows_filled_alike(tmp_path, count, shape):
+    """Without --columns up to 8 panels are one row; more wrap (a count past the clip's 60
+    frames takes each frame once: 60 panels, 8 rows of 8), never an image thousands wide."""
+    clip = write_bvh(tmp_path / "walk.bvh", 60)
+    sheet.write_sheet(clip, tmp_path / "s.png", SMALL, count=count)
+    columns, rows = panel_boxes(iio.imread(tmp_path / "s.png"))
+    assert (len([r for r in rows if r[1] - r[0] == H]), len(columns)) == shape
+    assert sheet.default_columns(4) == 4 and sheet.default_columns(9) == 5
+
+
 def test_styles_as_rows_in_a_grid_every_half_second(clip, tmp_path):
     out = tmp_path / "grid.png"
     sheet.write_sheet(clip, out, SMALL, every=Time.parse("0.5s"), columns=2, styles=["points", "sticks"])

@@ -232,7 +232,8 @@ def _frames_or_every(frames: int | tuple[int, ...], every) -> tuple[int | None, 
               help="How many key frames, spread evenly; or a list of output frame numbers, e.g. 0,40,80.")
 @click.option("--every", type=params.TIME, default=None,
               help="One key frame every interval instead: 0.5s (seconds) or 30 (frames).")
-@click.option("--columns", type=click.IntRange(min=1), default=None, help="Panels per row [default: all in one row].")
+@click.option("--columns", type=click.IntRange(min=1), default=None,
+              help="Panels per row [default: all in one row, up to 8; more wrap into even rows].")
 @click.option("--styles", type=params.STYLE_LIST, default=None,
               help="Several styles, one block of rows each, e.g. points,sticks [default: --style].")
 @shared(PICTURE, READ)
