@@ -21,29 +21,36 @@ from .errors import BVHRenderError
 EXTENSIONS = (".wav", ".mp3", ".m4a", ".flac")  # what batch --audio-dir looks for, in this order
 _PROBE_SECONDS = "0.5"  # decoded by the probe: enough to find a broken stream, quick for any file
 _LOG_PREFIX = re.compile(r"^(\[[^\]]* @ 0x[0-9a-f]+\] *)+")
+_ERROR = re.compile(r"^\[(?:error|fatal|panic)\](.*)")
+_DURATION = re.compile(r"^\[info\]\s+Duration: (\d+):(\d\d):(\d\d(?:\.\d+)?)")
 
 
 class AudioError(BVHRenderError):
     """A sound file that cannot be used: missing, unreadable, or with no audio ffmpeg can decode."""
 
 
-def probe(path: str | os.PathLike) -> None:
-    """``AudioError`` (one line naming the file) unless ffmpeg decodes an audio stream from ``path``."""
+def probe(path: str | os.PathLike) -> float | None:
+    """The length in seconds of the sound in ``path`` (None where the file does not say);
+    ``AudioError`` (one line naming the file) unless ffmpeg decodes an audio stream from it."""
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise AudioError(f"{path}: no such sound file")
-    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "error", "-xerror",
+    # level+info tags each line with its level: the length is an info line, the cause an error one
+    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "level+info", "-xerror",
            "-i", path, "-map", "0:a:0", "-t", _PROBE_SECONDS, "-f", "null", "-"]
     try:
         done = subprocess.run(cmd, capture_output=True, timeout=60, check=False)
     except (OSError, subprocess.TimeoutExpired) as e:
         raise AudioError(f"{path}: cannot read it with ffmpeg ({e})") from None
+    lines = [_LOG_PREFIX.sub("", ln).strip() for ln in done.stderr.decode(errors="replace").splitlines()]
     if done.returncode != 0:
-        lines = [_LOG_PREFIX.sub("", ln).strip() for ln in done.stderr.decode(errors="replace").splitlines()]
-        why = next((ln for ln in lines if ln), f"ffmpeg stopped with exit status {done.returncode}")
+        errors = [m.group(1).strip() for ln in lines if (m := _ERROR.match(ln))]
+        why = next((ln for ln in errors if ln), f"ffmpeg stopped with exit status {done.returncode}")
         if "matches no streams" in why:
             why = "it has no audio stream"
         raise AudioError(f"{path}: not a sound file bvhrender can read ({why.removeprefix(path + ': ')})")
+    length = next((m for ln in lines if (m := _DURATION.search(ln))), None)
+    return None if length is None else int(length[1]) * 3600 + int(length[2]) * 60 + float(length[3])
 
 
 def find(folder: str | os.PathLike, relative: str) -> str | None:
@@ -68,6 +75,14 @@ class Track:
         """The track of a video whose first frame shows capture time ``first_time``, with the
         sound's start ``offset`` seconds into the capture."""
         return cls(os.fspath(path), first_time - offset, duration)
+
+    def outside(self, seconds: float) -> str | None:
+        """Where the video falls wholly outside a track ``seconds`` long (so it is silent), a
+        warning saying so; else None."""
+        if -self.duration < self.start < seconds:
+            return None
+        return (f"silent: the video spans seconds {self.start:.2f} to {self.start + self.duration:.2f} of the sound "
+                f"track {os.path.basename(self.path)}, which is {seconds:.2f} s long (--audio-offset places it)")
 
     def input_args(self) -> list[str]:
         return ["-i", self.path]

@@ -31,12 +31,14 @@ Progress = Callable[[int, int], None]  # progress(frames done, frames in all)
 @dataclass(frozen=True)
 class Written:
     """One output of a render (a file of samples makes one per sample): where, the frames it
-    holds, the seconds its frames took and the camera it took."""
+    holds, the seconds its frames took, the camera it took and anything amiss that did not stop
+    it (a sound track placed wholly outside the video)."""
 
     path: str
     frames: int
     seconds: float
     camera: str | None
+    warning: str | None = None
 
 
 @dataclass(frozen=True)
@@ -131,8 +133,7 @@ def render(
     if options.audio is not None and target.kind != "mp4":
         raise OptionError("audio", f"sound goes only into MP4 output, not {target.kind.upper()} ({target.path})")
     target.check_writable()
-    if options.audio is not None:
-        audio.probe(options.audio)
+    track_seconds = None if options.audio is None else audio.probe(options.audio)
     loaded = [c if isinstance(c, (Motion, Samples)) else load(c, read) for c in _items(clips)]
     samples = [c for c in loaded if isinstance(c, Samples)]
     if samples and options.layout not in TOGETHER:
@@ -152,8 +153,8 @@ def render(
         for job, (scene, order, count) in zip(jobs, plans):
             step = None if progress is None else (lambda n, _t, before=done: progress(before + n, total))
             begun = time.perf_counter()
-            _encode(scene, order, job.target, r, options, step)
-            each.append(Written(job.target.path, count, time.perf_counter() - begun, scene.camera_mode))
+            warning = _encode(scene, order, job.target, r, options, step, track_seconds)
+            each.append(Written(job.target.path, count, time.perf_counter() - begun, scene.camera_mode, warning))
             done += count
     finally:
         r.trim()
@@ -196,8 +197,10 @@ def _plan(job: _Job, options: RenderOptions) -> tuple[Scene, list[int] | None, i
 
 
 def _encode(scene: Scene, order: list[int] | None, target: Output, r: Renderer, options: RenderOptions,
-            progress: Progress | None) -> None:
-    """Draw ``scene``'s frames ``order`` and stream them into ``target``'s sink."""
+            progress: Progress | None, track_seconds: float | None = None) -> str | None:
+    """Draw ``scene``'s frames ``order`` and stream them into ``target``'s sink, with the sound
+    track ``options.audio`` (``track_seconds`` long, where known) on the capture's clock; a
+    warning when that track falls wholly outside the video."""
     total = scene.length if order is None else len(order)
     # yuv420p made on the GPU is the cheapest to pipe when little changes a frame (a still
     # camera, or a floor without grid lines, converts only the figure's rectangle); under a
@@ -208,6 +211,7 @@ def _encode(scene: Scene, order: list[int] | None, target: Output, r: Renderer, 
     sound = None if options.audio is None else audio.Track.placed(
         options.audio, scene.timelines[0].capture_time(0)[1],
         options.audio_offset.seconds(scene.clips[0].frame_time), float(total / frame_rate(scene.fps)))
+    warning = None if sound is None or track_seconds is None else sound.outside(track_seconds)
     with signals.deferred(), open_sink(target, options.width, options.height, scene.fps, crf=options.crf,
                                        preset=options.preset, input_format=fmt, audio=sound) as sink:
         for n, frame in enumerate(scene.frames(order), 1):
@@ -216,3 +220,4 @@ def _encode(scene: Scene, order: list[int] | None, target: Output, r: Renderer, 
             sink.write(r.yuv420p() if fmt == "yuv420p" else r.rgba())
             if progress is not None:
                 progress(n, total)
+    return warning

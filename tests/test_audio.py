@@ -84,6 +84,32 @@ def test_the_sound_is_on_the_captures_clock(tmp_path, walk, renderer, start, off
     assert onset(decoded(tmp_path / "a.mp4", "audio")) == pytest.approx(expected, abs=0.03)
 
 
+@pytest.mark.parametrize("offset, silent", [("-0.5s", False), ("3.9s", False), ("-2s", True), ("4.5s", True)])
+def test_a_track_placed_wholly_outside_the_video_is_a_warning(tmp_path, walk, offset, silent):
+    """The walk's 4.2 s against a 2 s track: any overlap plays; none renders silent, and says so
+    (with -q too), in the API's record of the output and in a batch's report."""
+    track = write_wav(tmp_path / "t.wav", 2.0)
+    stats = bvhrender.render(walk, tmp_path / "a.mp4", SMALL, audio=track, audio_offset=offset)
+    assert (stats.each[0].warning is not None) == silent
+    result = run_bvhrender(WALK, "-o", tmp_path / "b.mp4", "--audio", track, "--audio-offset", offset, "-q",
+                           "--size", "96x72")
+    assert result.returncode == 0 and [ln.split(": ")[1] for ln in streams(tmp_path / "b.mp4")] == ["Video", "Audio"]
+    if silent:
+        assert result.stderr == f"warning: {stats.each[0].warning}\n"
+        assert stats.each[0].warning.startswith("silent: the video spans seconds ") and "t.wav, which is 2.00 s" in (
+            stats.each[0].warning)
+    else:
+        assert result.stderr == ""
+    if silent:
+        (tmp_path / "in").mkdir()
+        write_bvh(tmp_path / "in" / "t.bvh", 30)
+        result = run_bvhrender("batch", tmp_path / "in", "-o", tmp_path / "out", "--size", "96x72", "--audio-dir",
+                               tmp_path, "--audio-offset", offset, "--jobs", "1", "--report", tmp_path / "r.json")
+        record, = json.loads((tmp_path / "r.json").read_text())["files"]
+        assert record["status"] == "rendered" and record["warning"].startswith("silent: "), record
+        assert f"warning: {tmp_path / 'in' / 't.bvh'}: silent: " in result.stderr
+
+
 def test_sound_is_refused_for_gif_and_png_before_any_work(tmp_path, walk):
     track = write_wav(tmp_path / "t.wav", 1.0)
     for name in ("a.gif", "f_%03d.png"):

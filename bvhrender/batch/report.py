@@ -46,7 +46,7 @@ class Record:
     caption: str | None = None
     contacts: dict | None = None  # with --contacts: the foot-skating measures (contacts.Contacts.summary); only
     # then in the report
-    warning: str | None = None  # something amiss that did not stop the file (a missing sound track)
+    warning: str | None = None  # something amiss that did not stop the file (no sound track, or one outside the video)
     skeleton: str | None = None  # a joint array's: which preset it was read with, and why (``info`` says the same)
     sample: str | None = None  # a file of samples (MDM's results.npy): which one ("00", "01", ...), a record each
 

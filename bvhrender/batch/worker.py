@@ -126,7 +126,7 @@ def _record(source: str, clip: Motion | Samples, output: str, made: str | None, 
     if written is None:
         return Record(source, output, SKIPPED, None, 0, round(seconds, 3), **about, poster=made, sample=tag)
     return Record(source, output, RENDERED, None, written.frames, round(seconds, 3), **about, camera=written.camera,
-                  poster=made, contacts=measures, sample=tag)
+                  poster=made, contacts=measures, sample=tag, warning=written.warning)
 
 
 def serve(conn: Connection, options: RenderOptions, read: ReadOptions, device: int | None) -> None:

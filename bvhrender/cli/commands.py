@@ -57,6 +57,8 @@ def render_command(clips: tuple[str, ...], output: str, options: RenderOptions, 
                                                   else f"{len(names)} outputs, {names[0]} to {names[-1]}")
         notes = "".join(f"; {note}" for note in stats.notes)
         click.echo(f"wrote {wrote}: {frames} in {time.perf_counter() - started:.2f} s{notes}", err=True)
+    for warning in dict.fromkeys(w.warning for w in stats.each if w.warning):  # said even with -q
+        click.echo(f"warning: {warning}", err=True)
 
 
 @cli.command("info")
