@@ -56,7 +56,7 @@ def onion(
     options, read = build(options, read, fields)
     target = png_target(output, clip if isinstance(clip, Motion) else os.fspath(clip), "an onion-skin still") \
         if output is not None else None
-    if options.camera == "follow":  # one camera for every pose
+    if options.camera != "fixed":  # one camera framing every pose: auto would follow a figure that travels
         options = options.replace(camera="fit")
     if isinstance(clip, (list, tuple)):
         raise OptionError("clip", f"an onion-skin still shows one clip, got {len(clip)}")
@@ -87,7 +87,7 @@ def _bodies(scene: Scene, chunk: np.ndarray, fade: str) -> tuple[BodyPose, ...]:
 
 
 def _draw(scene: Scene, picks: list[int], fade: str, renderer: Renderer | None, device: int | None) -> np.ndarray:
-    o, view = scene.options, scene.views[0]
+    o = scene.options
     fig = scene.figures[0]
     chunk = np.asarray(picks, np.int64)
     rows = figure.instances(fig, scene.positions(0, chunk))
@@ -99,12 +99,15 @@ def _draw(scene: Scene, picks: list[int], fade: str, renderer: Renderer | None, 
         bg = np.asarray(parse_color(o.background, "background"), np.float32)
         poses[:, :, 8:11] += weight[:, None, None].astype(np.float32) * (bg - poses[:, :, 8:11])
     drawn = np.concatenate([poses.reshape(-1, rows.shape[2]), rows[-1, len(fig):]])
-    drawn = figure.back_to_front(drawn[None], view.rig.base.eye)[0]
-    drawn = drawn[drawn[:, 11] != 0]  # a body's shadow casters (alpha below 0) stay
-    cam = view.rig.base
-    centre = cam.target - scene.upv * (cam.target @ scene.upv - view.stage.ground)
-    frame = Frame(picks[-1], o.width, o.height, o.msaa,
-                  (Tile(view.viewport, cam, drawn, tuple(centre), view.fade, view.stage, _bodies(scene, chunk, fade)),))
+    bodies = _bodies(scene, chunk, fade)
+    tiles = []
+    for view in scene.views:  # each of --views a tile, as in a render
+        cam = view.rig.base
+        in_view = figure.back_to_front(drawn[None], cam.eye)[0]
+        in_view = in_view[in_view[:, 11] != 0]  # a body's shadow casters (alpha below 0) stay
+        centre = cam.target - scene.upv * (cam.target @ scene.upv - view.stage.ground)
+        tiles.append(Tile(view.viewport, cam, in_view, tuple(centre), view.fade, view.stage, bodies))
+    frame = Frame(picks[-1], o.width, o.height, o.msaa, tuple(tiles), scene.labels(picks[-1]))
     with lent(renderer, device) as r:
         r.draw(frame)
         return r.rgb()

@@ -24,7 +24,7 @@ import numpy as np
 
 from . import bounds, camera, figure, floor, overlays, timeline, units
 from .errors import OptionError, RenderError
-from .frame import BodyPose, Frame, Stage, Tile
+from .frame import BodyPose, Frame, Label, Stage, Tile
 from .labels import Labels
 from .motion import Motion
 from .options import MAX_FPS, MIN_FPS, ReadOptions, RenderOptions, build, parse_color
@@ -393,7 +393,11 @@ class Scene:
                     apart = tuple(shown(rows[i][j]) for i in v.clips) if len(v.clips) > 1 else ()
                     tiles.append(Tile(v.viewport, cam, shown(view_rows[j]), tuple(centre), v.fade, v.stage, poses,
                                       apart).with_bounds(rects[j]))
-                yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self._labels.at(int(k)))
+                yield Frame(int(k), o.width, o.height, o.msaa, tuple(tiles), self.labels(int(k)))
+
+    def labels(self, index: int) -> tuple[Label, ...]:
+        """The labels of output frame ``index``: names, views, title, the stamp with ``label``."""
+        return self._labels.at(index)
 
     def frame(self, index: int) -> Frame:
         """The ``Frame`` of output frame ``index``."""

@@ -66,3 +66,20 @@ def test_of_a_file_of_samples_onion_takes_the_one_sample_chosen(tmp_path):
                          "--size", "96x72")
     assert done.returncode == 0, done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["o.png", "results.npy"]
+
+
+def test_under_the_default_camera_every_pose_of_a_walk_is_in_the_picture(walk):
+    """Seen from the side the walk crosses the frame: ``auto`` would follow it and cut off the
+    poses far from the start, so an onion still frames them all as ``fit`` does."""
+    side = dict(view="side", frames=[0, 50, 100], fade="none", **SIZE)
+    assert np.array_equal(bvhrender.onion(walk, **side), bvhrender.onion(walk, camera="fit", **side))
+
+
+def test_every_view_is_a_tile_and_the_title_and_labels_are_drawn(walk):
+    """``--views front,side``: a tile per view, as a render makes; ``--title`` and ``--label``
+    are drawn as on a render's frame (the stamp is the last pose's)."""
+    bare = bvhrender.onion(walk, views=("front", "side"), count=3, **SIZE)
+    right = bare[:, SIZE["width"] // 2 :].astype(int)
+    assert (np.abs(right - right[0, 0]).max(axis=2) > 40).sum() > 200  # the side tile is not left blank
+    titled = bvhrender.onion(walk, views=("front", "side"), count=3, title="a walk", label=True, **SIZE)
+    assert (np.abs(titled[:20].astype(int) - bare[:20]).max(axis=2) > 100).sum() > 50
