@@ -30,6 +30,7 @@ _METRES = {"metres": 1.0, "centimetres": 0.01, "millimetres": 0.001, "inches": 0
 
 CONTACT_M = 0.05  # in contact under this height above the floor (the literature's 5 cm)
 SKATE_M_S = 0.5  # sliding faster than this while in contact is skating (2.5 cm/frame at 20 fps)
+SPEED_SPAN_S = 0.05  # speeds are measured over this, the frame time that threshold is stated at
 CONTACT_H = 0.03  # the same two thresholds where the units are unknown, in figure heights
 SKATE_H_S = 0.3
 _FOOT_WORDS = ("foot", "toe", "ankle", "heel")
@@ -195,10 +196,15 @@ def _moving_ends(near: np.ndarray, fast: np.ndarray, most: int) -> np.ndarray:
 
 
 def _speed(flat: np.ndarray, fps: float) -> np.ndarray:
-    """Speed (F, K) of points (F, K, 3) by central differences (one-sided at the ends)."""
+    """Speed (F, K) of points (F, K, 3) over ``SPEED_SPAN_S`` centred on each frame (shorter at
+    the ends), the span the skating threshold is stated at: between neighbouring frames of a
+    120 fps capture, millimetres of marker jitter on a planted foot read as a slide."""
     if len(flat) < 2:
         return np.zeros(flat.shape[:2])
-    return np.linalg.norm(np.gradient(flat, axis=0), axis=2) * fps
+    k = max(1, round(SPEED_SPAN_S * fps / 2))
+    f = np.arange(len(flat))
+    ahead, behind = np.minimum(f + k, len(flat) - 1), np.maximum(f - k, 0)
+    return np.linalg.norm(flat[ahead] - flat[behind], axis=2) * (fps / (ahead - behind))[:, None]
 
 
 _CHUNK = 2048

@@ -93,6 +93,23 @@ def test_feet_made_to_slide_5cm_a_frame_skate_at_least_ten_times_more(name):
     assert after["skate_speed_heights"] == pytest.approx(after["skate_speed"] / clip.figure_height())
 
 
+def test_a_faster_capture_with_marker_jitter_skates_as_the_same_walk_does():
+    """The fixture walk (24 fps) at 120 fps, with ±3 mm of jitter on every point: speeds are
+    taken over 1/20 s, the span the threshold is stated at, so a planted foot's jitter does not
+    read as a slide (between neighbouring frames it more than doubled the skate speed)."""
+    clip = bvhrender.load(WALK)
+    pos, h = clip.world_positions(), clip.figure_height()
+    t, fine = np.arange(len(pos)), np.linspace(0, len(pos) - 1, (len(pos) - 1) * 5 + 1)
+    faster = np.stack([np.interp(fine, t, pos[:, j, a]) for j in range(pos.shape[1]) for a in range(3)], axis=1)
+    jitter = np.random.default_rng(0).uniform(-0.3, 0.3, (len(fine), pos.shape[1], 3))  # the file is in cm
+    faster = faster.reshape(len(fine), -1, 3) + jitter
+    args = (clip.names, clip.parents, clip.up_vector())
+    slow = contacts.of_positions(pos, *args, clip.fps, h).summary()
+    fast = contacts.of_positions(faster, *args, clip.fps * 5, h).summary()
+    assert fast["skate_speed_heights"] < 1.5 * slow["skate_speed_heights"]
+    assert fast["skating_share"] < 0.045 and abs(fast["contact_frames"] / 5 - slow["contact_frames"]) < 10
+
+
 def test_thresholds_are_5cm_in_known_units_else_a_share_of_the_height():
     assert contacts.thresholds(1.7).contact == pytest.approx(0.05)
     assert contacts.thresholds(170.0).contact == pytest.approx(5.0)
