@@ -3,7 +3,8 @@
 Each glyph is 5 pixels wide and 9 tall: rows 0-6 above the baseline (capitals and digits),
 rows 7-8 for descenders. Glyphs sit in 6x10 cells (one blank column and row between them).
 Latin-1 is covered (printable ASCII 32-126 and 160-255, so captions in most Western European
-languages read right); any other character draws as a hollow box. Accented letters are built
+languages read right), and so is the typographic punctuation prompts are full of (curly quotes,
+dashes, the ellipsis); any other character draws as a hollow box. Accented letters are built
 from their base letter and an accent: a capital squeezed to five rows under a one-row accent, a
 small letter under a two-row one.
 """
@@ -86,26 +87,34 @@ def _latin1_words(ascii_words: list[str]) -> list[str]:
     return [made[chr(code)] for code in range(160, 256)]
 
 
-# Index 0..94 is ASCII 32..126, 95..190 is 160..255, and 191 the box for everything else.
+# Typographic punctuation (what a word processor or a language model writes for quotes and
+# dashes) drawn as the ASCII sign it stands for, and the ellipsis as three dots in one cell, so
+# that a caption keeps its length.
+_LOOKALIKES = dict(zip("‘’‚‛“”„‟‐‑‒–—―−", "'','\"\"\"\"-------"))
+_ELLIPSIS = "000000l00"
+
+# Index 0..94 is ASCII 32..126, 95..190 is 160..255, 191 the ellipsis and 192 the box for
+# everything else.
 _ASCII = _TABLE.split()
-_GLYPHS = _decode(_ASCII + _latin1_words(_ASCII) + [_UNKNOWN])
-assert _GLYPHS.shape == (192, GLYPH_H, GLYPH_W)
-_BOX = 191
+_GLYPHS = _decode(_ASCII + _latin1_words(_ASCII) + [_ELLIPSIS, _UNKNOWN])
+assert _GLYPHS.shape == (193, GLYPH_H, GLYPH_W)
+_ELLIPSIS_INDEX, _BOX = 191, 192
 
 
-def _glyph_index(code: int) -> int:
+def _glyph_index(char: str) -> int:
+    code = ord(_LOOKALIKES.get(char, char))
     if 32 <= code <= 126:
         return code - 32
     if 160 <= code <= 255:
         return code - 160 + 95
-    return _BOX
+    return _ELLIPSIS_INDEX if char == "…" else _BOX
 
 
 def _line_mask(line: str) -> np.ndarray:
     """One line at scale 1: glyphs side by side with a blank column between them."""
     if not line:
         return np.zeros((GLYPH_H, 0), np.float32)
-    codes = np.array([_glyph_index(ord(c)) for c in line])
+    codes = np.array([_glyph_index(c) for c in line])
     cells = np.zeros((len(line), GLYPH_H, ADVANCE), np.float32)
     cells[:, :, :GLYPH_W] = _GLYPHS[codes]
     return cells.transpose(1, 0, 2).reshape(GLYPH_H, -1)[:, :-1]

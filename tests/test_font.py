@@ -100,3 +100,12 @@ def test_rejects_wrong_images():
         draw_text(np.zeros((5, 5), np.uint8), "x", 0, 0)
     with pytest.raises(ValueError):
         draw_text(np.zeros((5, 5, 3), np.float32), "x", 0, 0)
+
+
+def test_typographic_punctuation_draws_as_the_sign_it_stands_for():
+    """Prompts carry curly quotes, dashes and ellipses: none of them is a box, and a caption keeps
+    its length."""
+    assert np.array_equal(text_mask("a person’s “slow” walk – then — a turn"),
+                          text_mask("a person's \"slow\" walk - then - a turn"))
+    ellipsis = text_mask("…")
+    assert ellipsis.shape == (GLYPH_H, GLYPH_W) and ellipsis[6].sum() == 3 and ellipsis.sum() == 3
