@@ -31,18 +31,19 @@ _SCALE = {"kit": 0.003, "humanml": 1.3, "humanact12": 1.5, "uestc": 1.5}
 
 
 def _rig(kinematic_tree: Sequence[Sequence[int]], joints: int) -> skeletons.Rig:
-    """The skeleton the chains describe: a preset's (with its joint names, so sides are
-    tinted) when they are that preset's chains, else joints named by number."""
-    chains = [[int(j) for j in chain] for chain in kinematic_tree]
-    for name, preset in (("t2m", skeletons.T2M_CHAINS), ("kit", skeletons.KIT_CHAINS)):
-        if chains == preset and len(skeletons.PRESETS[name]) == joints:
-            return skeletons.PRESETS[name]
+    """The skeleton the chains describe: a preset's (with its joint names, so sides are tinted)
+    when they make that preset's tree, in any order (action2motion's humanact12 chains are
+    SMPL's), else joints named by number."""
     parents = [-1] * joints
-    for chain in chains:
+    for chain in kinematic_tree:
+        chain = [int(j) for j in chain]
         for parent, child in zip(chain, chain[1:]):
             if not (0 <= parent < joints and 0 <= child < joints):
                 raise OptionError("kinematic_tree", f"joint {max(parent, child)} is not among the {joints} joints")
             parents[child] = parent
+    for preset in skeletons.PRESETS.values():
+        if preset.parents == tuple(parents):
+            return preset
     names = tuple(f"joint{j}" for j in range(joints))
     skeletons.check_parents(names, tuple(parents), "kinematic_tree")
     return skeletons.Rig("kinematic_tree", names, tuple(parents))

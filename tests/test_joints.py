@@ -287,6 +287,25 @@ def test_plot_3d_motion_is_a_drop_in(tmp_path):
     assert (tmp_path / "arm.gif").stat().st_size > 0
 
 
+def test_plot_3d_motion_knows_a_presets_tree_from_any_chains_that_make_it(tmp_path):
+    """action2motion's humanact12 chains (SMPL's 24 joints, hands included) and the t2m chains
+    listed in another order are those presets: joint names, so sides are tinted apart; a tree
+    of no preset is joints named by number."""
+    from bvhrender.compat import _rig
+
+    humanact12 = [[0, 1, 4, 7, 10], [0, 2, 5, 8, 11], [0, 3, 6, 9, 12, 15], [9, 13, 16, 18, 20, 22],
+                  [9, 14, 17, 19, 21, 23]]
+    assert _rig(humanact12, 24) is skeletons.PRESETS["smpl"]
+    assert _rig(skeletons.T2M_CHAINS[::-1], 22) is skeletons.PRESETS["t2m"]
+    assert _rig([[0, 1, 2, 3]], 4).names == ("joint0", "joint1", "joint2", "joint3")
+    # drawn so: one side in the orange's cooler tint (a lone orange has no bright pixel bluer than red)
+    smpl = np.concatenate([t2m_walk(4), t2m_walk(4)[:, 20:22] + np.float32([0.0, 0.0, 0.08])], axis=1)
+    bvhrender.plot_3d_motion(str(tmp_path / "a2m.mp4"), humanact12, -smpl, "", dataset="humanact12",
+                             figsize=(1.6, 1.2), fps=20)
+    frame = decode(tmp_path / "a2m.mp4")[1][0].astype(int)
+    assert ((frame[..., 2] > frame[..., 0]) & (frame.max(axis=2) > 90)).sum() > 20
+
+
 def test_plot_3d_motion_takes_a_title_per_frame(tmp_path):
     """MDM's list of titles, one per frame (its text changing partway), each on its own frame
     and wrapped as one title is; a list of the wrong length is refused, nothing written."""
