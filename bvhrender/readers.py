@@ -4,9 +4,10 @@
 - ``.npy`` / ``.npz`` joint positions (F, J, 3) or (F, J*3), MDM's per-sample (J, 3, F), or
   HumanML3D/KIT feature vectors (F, 263 | 251): a ``JointClip``.
 - MDM's ``results.npy`` (a pickled dict with ``motion`` (N, J, 3, F), ``text``, ``lengths``), or a
-  stack of samples, MDM's (N, J, 3, F) or a batch (N, F, J, 3) as T2M-GPT saves ``pred_xyz``: a
-  list of clips, one per sample, each trimmed to its length and captioned with its prompt (a
-  batch of one is that one clip).
+  stack of samples, MDM's (N, J, 3, F) or a batch (N, F, J, 3) as T2M-GPT saves ``pred_xyz`` (or
+  of feature vectors, (N, F, 263 | 251), as a model's decoder gives them): a list of clips, one
+  per sample, each trimmed to its length and captioned with its prompt (a batch of one is that
+  one clip).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from .options import ReadOptions
 
 ARRAY_SUFFIXES = (".npy", ".npz")
 SUFFIXES = (".bvh",) + ARRAY_SUFFIXES
-_SAMPLES = "samples (N, joints, 3, frames) as MDM's or (N, frames, joints, 3)"
+_SAMPLES = "samples (N, joints, 3, frames) as MDM's, (N, frames, joints, 3) or (N, frames, 263 | 251)"
 _EXPECTED = f"{joints.POSITION_LAYOUTS}, HumanML3D/KIT feature vectors (frames, 263 | 251), or {_SAMPLES}"
 _STACKS = ("samples", "batch")  # the layouts of several samples in one array
 
@@ -152,14 +153,16 @@ def _pick(data: Mapping, key: str | None, where: str) -> Any:
 
 def _layout(shape: tuple[int, ...]) -> str | None:
     """How an array of ``shape`` holds motion: "positions", "flat", "mdm", "features", "samples"
-    (MDM's (N, J, 3, F)) or "batch" (N, F, J, 3; also where both last axes are 3)."""
+    (MDM's (N, J, 3, F)) or "batch" (N, F, J, 3; also where both last axes are 3; or feature
+    vectors (N, F, 263 | 251), where F is not 3: (J, 3, 263) is MDM's)."""
     if len(shape) == 2 and features.joints_of(shape[1]):  # (263 and 251 are no multiple of 3: never "flat")
         return "features"
     if len(shape) == 4 and shape[3] == 3:
         return "batch"
     if len(shape) == 4 and shape[2] == 3:
         return "samples"
-    return joints.layout(shape)
+    found = joints.layout(shape)
+    return "batch" if found is None and len(shape) == 3 and features.joints_of(shape[2]) else found
 
 
 def _clip(array: np.ndarray, read: ReadOptions, where: str, *, caption: str | None = None,
@@ -201,7 +204,7 @@ def _samples(data: Mapping, read: ReadOptions, where: str, name: str = "'motion'
     layout = _layout(motion.shape)
     if layout not in _STACKS or motion.shape[0] == 0:
         raise InputError(f"{name} {motion.shape}: expected {_SAMPLES}", where)
-    stack = motion if layout == "batch" else motion.transpose(0, 3, 1, 2)  # (N, F, J, 3), a view
+    stack = motion if layout == "batch" else motion.transpose(0, 3, 1, 2)  # (N, F, ...), a view
     n, frames = stack.shape[:2]
     if frames == 0:
         raise InputError(f"{name} {motion.shape}: the file holds no frames", where)

@@ -474,6 +474,33 @@ def test_a_batch_of_joint_arrays_is_its_samples(tmp_path):
     assert "'motion'" not in str(info.value)
 
 
+def test_a_batch_of_feature_vectors_is_its_samples(tmp_path):
+    """A model's decoder output saved whole, (1, F, 263) normalised, is that clip de-normalised
+    by --mean/--std; (N, F, 263) is N samples, each decoded, counted from the header; a bad one
+    is named; MDM's (J, 3, 263) stays positions."""
+    walk = t2m_walk(12).astype(np.float64)
+    walk -= walk[:1, :1] * np.array([1.0, 0.0, 1.0])  # the decode starts the root at x = z = 0
+    feats = encode_features(walk, np.linspace(0.0, 0.6, len(walk)))
+    mean, std = feats.mean(axis=0), feats.std(axis=0) + 0.5
+    np.save(tmp_path / "Mean.npy", mean)
+    np.save(tmp_path / "Std.npy", std)
+    np.save(tmp_path / "pred_motions.npy", ((feats - mean) / std)[None].astype(np.float32))
+    stats = dict(mean=str(tmp_path / "Mean.npy"), std=str(tmp_path / "Std.npy"))
+    one = bvhrender.load(tmp_path / "pred_motions.npy", **stats)
+    assert isinstance(one, bvhrender.JointClip)
+    np.testing.assert_allclose(one.world_positions(), walk, atol=1e-4)
+    np.save(tmp_path / "feats.npy", np.stack([feats, feats, feats]))
+    batch = bvhrender.load(tmp_path / "feats.npy")
+    assert isinstance(batch, bvhrender.Samples) and len(batch) == 3 and batch[2].name == "feats_02"
+    np.testing.assert_allclose(batch[2].world_positions(), walk, atol=1e-9)
+    assert readers.count_samples(tmp_path / "feats.npy", bvhrender.ReadOptions()) == 3
+    np.save(tmp_path / "bad.npy", np.stack([feats, feats * np.nan]))
+    with pytest.raises(InputError, match=r"bad\.npy: sample 1: shape \(12, 263\): NaN or infinite values"):
+        bvhrender.load(tmp_path / "bad.npy")
+    np.save(tmp_path / "mdm.npy", np.zeros((22, 3, 263)))
+    assert len(bvhrender.load(tmp_path / "mdm.npy")) == 263
+
+
 def test_a_single_string_of_text_is_one_samples_prompt(tmp_path):
     data = mdm_results(samples=1, repetitions=1, frames=6)
     np.save(tmp_path / "one.npy", {**data, "text": "a person jumps"})
