@@ -98,13 +98,15 @@ class Output:
     def numbered(self, tag: str) -> Output:
         """The output of one of several samples, beside this one: ``out.mp4`` -> ``out_03.mp4``;
         a PNG sequence gets its own folder, ``frames/%05d.png`` -> ``frames_03/%05d.png`` (with
-        no folder named, ``f%05d.png`` -> ``f_03_%05d.png``)."""
+        no folder named, ``f%05d.png`` -> ``f_03_%05d.png``, and a name that ends in a separator
+        keeps it single: ``frame_%05d.png`` -> ``frame_03_%05d.png``)."""
         folder, name = os.path.split(self.path)
         if self.sequence and folder and os.path.basename(folder) not in ("", ".", ".."):
             return Output.parse(os.path.join(f"{folder}_{tag}", name))
         if self.sequence:
             prefix, rest = name.split("%", 1)
-            return Output.parse(os.path.join(folder, f"{prefix}_{tag}_%{rest}" if prefix else f"{tag}_%{rest}"))
+            joined = prefix if not prefix or prefix[-1] in "_-." else f"{prefix}_"
+            return Output.parse(os.path.join(folder, f"{joined}{tag}_%{rest}"))
         stem, ext = os.path.splitext(name)
         return Output.parse(os.path.join(folder, f"{stem}_{tag}{ext}"))
 

@@ -125,6 +125,15 @@ def test_results_render_one_output_per_sample_beside_the_named_one(tmp_path):
     assert [len(decode(tmp_path / f"out_0{i}.mp4")[1]) for i in (0, 1)] == [6, 4]
 
 
+def test_results_to_a_png_pattern_with_no_folder_number_each_samples_frames(tmp_path, monkeypatch):
+    """``frame_%03d.png`` gives ``frame_00_000.png`` ... (one separator, not ``frame__00_``)."""
+    monkeypatch.chdir(tmp_path)
+    np.save("results.npy", mdm_results(samples=2, repetitions=1, frames=6))
+    stats = bvhrender.render("results.npy", "frame_%03d.png", width=64, height=48, end=1)
+    assert stats.outputs == ("frame_00_%03d.png", "frame_01_%03d.png")
+    assert sorted(p.name for p in tmp_path.glob("frame*")) == ["frame_00_000.png", "frame_01_000.png"]
+
+
 def test_results_in_a_grid_are_rows_of_repetitions(tmp_path):
     """Four samples of two repetitions: 4x2 (not about square, 3x3) through every way in."""
     path = tmp_path / "results.npy"
