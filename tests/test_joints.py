@@ -125,6 +125,15 @@ def test_results_render_one_output_per_sample_beside_the_named_one(tmp_path):
     assert [len(decode(tmp_path / f"out_0{i}.mp4")[1]) for i in (0, 1)] == [6, 4]
 
 
+def test_results_to_a_png_pattern_with_no_folder_number_each_samples_frames(tmp_path, monkeypatch):
+    """``frame_%03d.png`` gives ``frame_00_000.png`` ... (one separator, not ``frame__00_``)."""
+    monkeypatch.chdir(tmp_path)
+    np.save("results.npy", mdm_results(samples=2, repetitions=1, frames=6))
+    stats = bvhrender.render("results.npy", "frame_%03d.png", width=64, height=48, end=1)
+    assert stats.outputs == ("frame_00_%03d.png", "frame_01_%03d.png")
+    assert sorted(p.name for p in tmp_path.glob("frame*")) == ["frame_00_000.png", "frame_01_000.png"]
+
+
 def test_results_in_a_grid_are_rows_of_repetitions(tmp_path):
     """Four samples of two repetitions: 4x2 (not about square, 3x3) through every way in."""
     path = tmp_path / "results.npy"
@@ -285,6 +294,25 @@ def test_plot_3d_motion_is_a_drop_in(tmp_path):
     # any tree, not only the presets': joints named by number
     bvhrender.plot_3d_motion(str(tmp_path / "arm.gif"), [[0, 1, 2, 3]], walk[:, [0, 3, 6, 9]], "arm", fps=10)
     assert (tmp_path / "arm.gif").stat().st_size > 0
+
+
+def test_plot_3d_motion_knows_a_presets_tree_from_any_chains_that_make_it(tmp_path):
+    """action2motion's humanact12 chains (SMPL's 24 joints, hands included) and the t2m chains
+    listed in another order are those presets: joint names, so sides are tinted apart; a tree
+    of no preset is joints named by number."""
+    from bvhrender.compat import _rig
+
+    humanact12 = [[0, 1, 4, 7, 10], [0, 2, 5, 8, 11], [0, 3, 6, 9, 12, 15], [9, 13, 16, 18, 20, 22],
+                  [9, 14, 17, 19, 21, 23]]
+    assert _rig(humanact12, 24) is skeletons.PRESETS["smpl"]
+    assert _rig(skeletons.T2M_CHAINS[::-1], 22) is skeletons.PRESETS["t2m"]
+    assert _rig([[0, 1, 2, 3]], 4).names == ("joint0", "joint1", "joint2", "joint3")
+    # drawn so: one side in the orange's cooler tint (a lone orange has no bright pixel bluer than red)
+    smpl = np.concatenate([t2m_walk(4), t2m_walk(4)[:, 20:22] + np.float32([0.0, 0.0, 0.08])], axis=1)
+    bvhrender.plot_3d_motion(str(tmp_path / "a2m.mp4"), humanact12, -smpl, "", dataset="humanact12",
+                             figsize=(1.6, 1.2), fps=20)
+    frame = decode(tmp_path / "a2m.mp4")[1][0].astype(int)
+    assert ((frame[..., 2] > frame[..., 0]) & (frame.max(axis=2) > 90)).sum() > 20
 
 
 def test_plot_3d_motion_takes_a_title_per_frame(tmp_path):
@@ -453,6 +481,33 @@ def test_a_batch_of_joint_arrays_is_its_samples(tmp_path):
     with pytest.raises(InputError, match=r"wide\.npy: shape \(1, 12, 22, 5\): expected joint positions") as info:
         bvhrender.load(tmp_path / "wide.npy")
     assert "'motion'" not in str(info.value)
+
+
+def test_a_batch_of_feature_vectors_is_its_samples(tmp_path):
+    """A model's decoder output saved whole, (1, F, 263) normalised, is that clip de-normalised
+    by --mean/--std; (N, F, 263) is N samples, each decoded, counted from the header; a bad one
+    is named; MDM's (J, 3, 263) stays positions."""
+    walk = t2m_walk(12).astype(np.float64)
+    walk -= walk[:1, :1] * np.array([1.0, 0.0, 1.0])  # the decode starts the root at x = z = 0
+    feats = encode_features(walk, np.linspace(0.0, 0.6, len(walk)))
+    mean, std = feats.mean(axis=0), feats.std(axis=0) + 0.5
+    np.save(tmp_path / "Mean.npy", mean)
+    np.save(tmp_path / "Std.npy", std)
+    np.save(tmp_path / "pred_motions.npy", ((feats - mean) / std)[None].astype(np.float32))
+    stats = dict(mean=str(tmp_path / "Mean.npy"), std=str(tmp_path / "Std.npy"))
+    one = bvhrender.load(tmp_path / "pred_motions.npy", **stats)
+    assert isinstance(one, bvhrender.JointClip)
+    np.testing.assert_allclose(one.world_positions(), walk, atol=1e-4)
+    np.save(tmp_path / "feats.npy", np.stack([feats, feats, feats]))
+    batch = bvhrender.load(tmp_path / "feats.npy")
+    assert isinstance(batch, bvhrender.Samples) and len(batch) == 3 and batch[2].name == "feats_02"
+    np.testing.assert_allclose(batch[2].world_positions(), walk, atol=1e-9)
+    assert readers.count_samples(tmp_path / "feats.npy", bvhrender.ReadOptions()) == 3
+    np.save(tmp_path / "bad.npy", np.stack([feats, feats * np.nan]))
+    with pytest.raises(InputError, match=r"bad\.npy: sample 1: shape \(12, 263\): NaN or infinite values"):
+        bvhrender.load(tmp_path / "bad.npy")
+    np.save(tmp_path / "mdm.npy", np.zeros((22, 3, 263)))
+    assert len(bvhrender.load(tmp_path / "mdm.npy")) == 263
 
 
 def test_a_single_string_of_text_is_one_samples_prompt(tmp_path):
