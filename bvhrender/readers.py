@@ -239,13 +239,14 @@ def _texts(value: Any, n: int, where: str) -> list:
     """Each sample's prompt: ``text`` a list (or array) of them, or for a file of one sample a
     single string (a single string for several would be counted per character)."""
     value = value.tolist() if isinstance(value, np.ndarray) else value  # an .npz's, or a 0-d string
-    if isinstance(value, str):
+    if isinstance(value, (str, bytes)):
         if n != 1:
             raise InputError(f"'text' is one string for {n} samples: expected a list of {n} prompts", where)
-        return [value]
+        value = [value]
     if not isinstance(value, (list, tuple)):
         raise InputError(f"'text' holds {type(value).__name__}: expected a list of {n} prompts", where)
-    return list(value)
+    # prompts saved as bytes (an array of dtype "S") are UTF-8 text
+    return [t.decode("utf-8", "replace") if isinstance(t, bytes) else t for t in value]
 
 
 def _sample(motion: np.ndarray, read: ReadOptions, where: str, index: int, text: Any, part: str) -> JointClip:

@@ -521,6 +521,16 @@ def test_a_single_string_of_text_is_one_samples_prompt(tmp_path):
         bvhrender.load(tmp_path / "six.npy")
 
 
+def test_prompts_saved_as_bytes_are_their_text(tmp_path):
+    """np.array(texts, dtype="S") holds UTF-8 bytes: the captions are their text, not dropped."""
+    data = mdm_results(samples=2, repetitions=1, frames=6)
+    prompts = ["a person walks", "une personne s’assoit"]
+    np.savez(tmp_path / "r.npz", motion=data["motion"], text=np.array([p.encode() for p in prompts], dtype="S"))
+    assert [c.caption for c in bvhrender.load(tmp_path / "r.npz")] == prompts
+    np.savez(tmp_path / "one.npz", motion=data["motion"][:1], text=np.array(b"a person jumps"))
+    assert bvhrender.load(tmp_path / "one.npz")[0].caption == "a person jumps"
+
+
 def test_a_key_reads_only_its_member_of_an_archive_with_a_refused_pickle(tmp_path):
     """The other members are not unpickled at all: a pickle that would run code runs nothing,
     and is still refused when no key passes it by."""
