@@ -144,8 +144,12 @@ def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, 
 
 def from_joints(positions: np.ndarray, skeleton: str | None = None, fps: float | None = None,
                 names: Sequence[str] | None = None) -> JointClip:
-    """Wrap an in-memory array of joint positions (F, J, 3), (F, J*3) or MDM's (J, 3, F), as a
-    file of them is read, as a clip: ``skeleton`` a preset (``t2m``/``humanml3d``, ``kit``,
-    ``smpl``, ``h36m``) or a rig.json path (default: the preset with J joints), ``fps`` the
-    motion's rate (default the dataset's), ``names`` own joint names. Errors name ``<array>``."""
-    return make(positions, skeleton=skeleton, fps=fps, names=names)
+    """Wrap an in-memory array of joint positions (F, J, 3), (F, J*3) or MDM's (J, 3, F), or a
+    batch of one of them ((1, F, J, 3), as a model's output is often kept), as a file of them is
+    read, as a clip: ``skeleton`` a preset (``t2m``/``humanml3d``, ``kit``, ``smpl``, ``h36m``)
+    or a rig.json path (default: the preset with J joints), ``fps`` the motion's rate (default
+    the dataset's), ``names`` own joint names. Errors name ``<array>``."""
+    array = np.asarray(positions)
+    if array.ndim == 4 and len(array) == 1:
+        array = array[0]
+    return make(array, skeleton=skeleton, fps=fps, names=names)

@@ -556,7 +556,7 @@ def test_a_key_reads_only_its_member_of_an_archive_with_a_refused_pickle(tmp_pat
 
 def test_from_joints_takes_the_layouts_a_file_does_and_names_the_array_in_errors():
     walk = t2m_walk(8)
-    for layout in (walk.reshape(8, -1), walk.transpose(1, 2, 0)):
+    for layout in (walk.reshape(8, -1), walk.transpose(1, 2, 0), walk[None], walk.transpose(1, 2, 0)[None]):
         np.testing.assert_array_equal(bvhrender.from_joints(layout).world_positions(), walk.astype(np.float64))
     with pytest.raises(InputError, match=r"^<array>: shape \(8, 5\): expected joint positions \(frames, joints, 3\), "
                                          r"\(frames, joints\*3\) or MDM's \(joints, 3, frames\)$"):
