@@ -72,10 +72,14 @@ def load_one(path: str | os.PathLike, read: ReadOptions) -> Motion:
 
 
 def is_array_file(path: str | os.PathLike) -> bool:
-    """Whether ``path`` is a NumPy file: by its extension, else by its first bytes."""
+    """Whether ``path`` is a NumPy file: by its extension, else by its first bytes (of a
+    regular file only: those of a pipe, ``/dev/stdin`` or ``<(...)``, would be gone for the
+    reader, so a pipe is read as BVH)."""
     suffix = os.path.splitext(os.fspath(path))[1].lower()
     if suffix in SUFFIXES:
         return suffix in ARRAY_SUFFIXES
+    if not os.path.isfile(path):
+        return False
     try:
         with open(path, "rb") as f:
             head = f.read(6)

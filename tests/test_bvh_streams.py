@@ -11,10 +11,11 @@ import threading
 from contextlib import suppress
 from pathlib import Path
 
+import numpy as np
 import pytest
 from test_bvh import HEAD_OFFSET, MINI, mini, same_parse, with_eol
 
-from bvhrender import bvh, bvh_motion
+from bvhrender import bvh, bvh_motion, load
 from bvhrender.bvh import parse, parse_file
 from bvhrender.errors import BVHError
 
@@ -112,6 +113,18 @@ def test_parse_file_reads_a_pipe(text: str, tmp_path: Path, monkeypatch) -> None
     result = parse_file(fifo)
     writer.join()
     assert same_parse(result, parse(text))
+
+
+@needs_fifo
+def test_load_reads_a_pipe_without_an_extension_whole(tmp_path: Path) -> None:
+    """``<(cat walk.bvh)`` or ``/dev/stdin``: no suffix says BVH, and sniffing a pipe's first
+    bytes would take them from the reader."""
+    fifo = tmp_path / "pipe"
+    os.mkfifo(fifo)
+    writer = feed(fifo, MINI.encode(), 13)
+    result = load(fifo)
+    writer.join()
+    assert np.array_equal(result.frames, parse(MINI)[1])
 
 
 @needs_fifo
