@@ -245,11 +245,12 @@ class Sink:
             if self.frames_written == 0:
                 raise OutputError(f"no frames to write to {self.path!r}")
             self._stop_writer()
-            if self._proc.wait() != 0 or self._feed_error is not None:
+            if self._finish() != 0 or self._feed_error is not None:
                 self._fail()
             self._reader.join()
             if self.output.sequence:
                 self._name_frames()
+            signals.check()  # a stop that came while ffmpeg finished: the target stays as it was
             self._closed = True
             self._staging.close()  # the temporary file or staged set onto the target
         except BaseException:
@@ -318,6 +319,14 @@ class Sink:
             except queue.Full:
                 continue
         self._writer.join()
+
+    def _finish(self) -> int:
+        """Wait for ffmpeg to finish the file (a GIF's palette takes it seconds after the last
+        frame) and return its exit status; a stop signal meanwhile ends the wait at once."""
+        while True:
+            signals.check()
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                return self._proc.wait(timeout=0.05)
 
     def _stop_ffmpeg(self) -> None:
         """Kill ffmpeg (SIGKILL: it writes nothing more) and wait for it and both threads."""
