@@ -42,7 +42,6 @@ Kind = Literal["mp4", "gif", "png"]
 KINDS: tuple[Kind, ...] = ("mp4", "gif", "png")
 INPUT_FORMATS = {"mp4": ("yuv420p", "rgb24", "rgba"), "gif": ("rgb24", "rgba"), "png": ("rgb24", "rgba")}
 GIF_MAX_FPS = 50.0  # browsers play GIF delays under 2 centiseconds as 10: a faster clip would crawl
-NAME_MAX = 255  # bytes in a file name on every file system bvhrender writes to
 
 _QUEUE_FRAMES = 3  # frames in flight between the caller and the writer thread
 _STDERR_KEEP = 4096  # bytes kept of the start of ffmpeg's stderr, where the cause is
@@ -85,10 +84,10 @@ class Output:
             if width > _MAX_DIGITS:
                 raise OutputError(f"frame numbers {width} digits wide in {name!r}: use at most {_MAX_DIGITS}")
             longest = name % (10**_MAX_DIGITS - 1)
-            if len(os.fsencode(longest)) > NAME_MAX:
-                raise OutputError(f"frame file names from {name!r} would be longer than {NAME_MAX} bytes")
-        elif len(os.fsencode(name)) > NAME_MAX:
-            raise OutputError(f"file name {name!r} is longer than {NAME_MAX} bytes")
+            if len(os.fsencode(longest)) > files.NAME_MAX:
+                raise OutputError(f"frame file names from {name!r} would be longer than {files.NAME_MAX} bytes")
+        elif len(os.fsencode(name)) > files.NAME_MAX:
+            raise OutputError(f"file name {name!r} is longer than {files.NAME_MAX} bytes")
         return cls(path, ext, sequence)  # type: ignore[arg-type]
 
     @property

@@ -35,6 +35,7 @@ _TAG = ".bvhrender-"
 # .walk.mp4.bvhrender-tmp.<host>.<pid>.<start>.<token>.mp4 and .bvhrender-set.<host>.<pid>.<start>.<token>
 _NAME = re.compile(r"\.bvhrender-(tmp|set)\.([0-9a-f]{8})\.(\d+)\.(\d+)\.([0-9a-f]{8})")
 _ASIDE = "ASIDE"  # in a staging folder: the old set is all aside, the new one going in
+NAME_MAX = 255  # bytes in a file name on every file system bvhrender writes to
 
 
 def _host() -> str:
@@ -71,9 +72,14 @@ def _is_gone(host: str, pid: int, start: int) -> bool:
 
 def temp_path(target: str | os.PathLike, suffix: str = "") -> Path:
     """A fresh temporary name beside ``target`` that ``sweep`` recognises (``suffix``, such as
-    ``.mp4``, for tools that read the format from the name)."""
+    ``.mp4``, for tools that read the format from the name). The target's name in it is cut
+    short where the whole would pass ``NAME_MAX``, so any name that can be written has one."""
     target = Path(target)
-    return target.with_name(f".{target.name}{_TAG}tmp.{_owner()}{suffix}")
+    tail = f"{_TAG}tmp.{_owner()}{suffix}"
+    name = target.name
+    while len(os.fsencode(f".{name}{tail}")) > NAME_MAX:
+        name = name[:-1]
+    return target.with_name(f".{name}{tail}")
 
 
 @contextlib.contextmanager

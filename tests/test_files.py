@@ -52,6 +52,15 @@ def test_write_png(tmp_path):
     assert listing(tmp_path) == ["a.png"]
 
 
+def test_a_name_near_the_file_systems_limit_is_written(tmp_path):
+    """A 250-byte name: its temporary, some 50 bytes longer, cuts the name short instead."""
+    target = tmp_path / ("é" * 100 + "a" * 46 + ".png")
+    files.write_png(target, np.zeros((4, 4, 3), np.uint8))
+    assert listing(tmp_path) == [target.name]
+    temp = files.temp_path(target, ".png")
+    assert len(os.fsencode(temp.name)) <= files.NAME_MAX and files.is_temporary(temp.name)
+
+
 def test_inside_resolves_links_and_dots(tmp_path):
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "link").symlink_to(tmp_path)
