@@ -17,6 +17,7 @@ import numpy as np
 from .errors import InputError, OptionError
 
 DEFAULT_FPS = 30.0  # arrays whose skeleton names no dataset
+_MAX_RIG_BYTES = 1 << 24  # a rig.json of 100,000 named joints is ~3 MB
 
 
 @dataclass(frozen=True)
@@ -88,10 +89,14 @@ def rig_file(path: str) -> Rig:
     """A rig from ``{"names": [...], "parents": [...], "fps": 30}`` (``fps`` optional)."""
     try:
         with open(path, "rb") as f:
-            doc = json.loads(f.read().decode("utf-8"))
+            data = f.read(_MAX_RIG_BYTES + 1)  # /dev/zero, or a stream, never ends
     except OSError as e:
         raise InputError(f"cannot read the skeleton file: {e.strerror}", path) from None
-    except (UnicodeDecodeError, json.JSONDecodeError) as e:
+    if len(data) > _MAX_RIG_BYTES:
+        raise InputError(f"not a skeleton file: over {_MAX_RIG_BYTES >> 20} MiB", path)
+    try:
+        doc = json.loads(data.decode("utf-8"))
+    except (ValueError, RecursionError) as e:  # not UTF-8 or not JSON, a 5,000-digit number, nested too deep
         raise InputError(f"not a JSON skeleton file ({e})", path) from None
     if not isinstance(doc, dict) or not isinstance(doc.get("parents"), list):
         raise InputError('expected {"names": [...], "parents": [...]}', path)

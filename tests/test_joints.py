@@ -216,6 +216,17 @@ def test_skeleton_flag_presets_and_rig_files(tmp_path, walk_npy):
     assert bvhrender.load(walk_npy, skeleton="humanml3d", input_fps=30).fps == 30
 
 
+@pytest.mark.parametrize("content", ["[" * 100_000, None], ids=["nested", "endless"])
+def test_a_rig_file_that_is_no_rig_is_one_line_naming_it(tmp_path, walk_npy, content):
+    """Nested past Python's recursion limit, or /dev/zero: never read whole."""
+    rig = "/dev/zero" if content is None else tmp_path / "rig.json"
+    if content is not None:
+        rig.write_text(content)
+    result = run_bvhrender(walk_npy, "-o", tmp_path / "o.mp4", "--skeleton", rig)
+    assert_one_line_error(result, f"{rig}: not a")
+    assert not (tmp_path / "o.mp4").exists()
+
+
 def test_usage_errors_come_before_any_work(tmp_path, walk_npy):
     result = run_bvhrender(walk_npy, "-o", tmp_path / "o.mp4", "--mean", tmp_path / "m.npy")
     assert_one_line_error(result, "--std", status=2)
