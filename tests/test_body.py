@@ -353,6 +353,14 @@ def test_texture_errors(tmp_path):
     assert not out.exists()
 
 
+def test_a_texture_of_90_megapixels_is_shrunk_without_a_word(tmp_path):
+    """Past 89 megapixels Pillow warns of a decompression bomb; the image is shrunk anyway."""
+    iio.imwrite(tmp_path / "big.png", np.zeros((9500, 9500), np.uint8))
+    r = run_bvhrender(WALK, "-o", tmp_path / "a.png", "--texture", tmp_path / "big.png", "--start", "0",
+                      "--end", "1", "--style", "body", "-q")
+    assert (r.returncode, r.stderr) == (0, "")
+
+
 def test_sheet_shows_points_sticks_and_body(tmp_path):
     """The method's point and stick models beside the body (the texture is the body row's)."""
     out = tmp_path / "sheet.png"

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ..errors import RenderError
@@ -13,9 +15,12 @@ def load_texture(path: str) -> np.ndarray:
     """(H, W, 4) uint8 RGBA of an image file (PNG, JPEG, ...): grey and RGB get an opaque alpha.
     A file that is missing or no image is a one-line ``RenderError`` naming it."""
     import imageio.v3 as iio
+    from PIL import Image
 
     try:
-        image = np.asarray(iio.imread(path))
+        with warnings.catch_warnings():  # Pillow warns of images over 89 megapixels; this one is shrunk below
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            image = np.asarray(iio.imread(path))
     except Exception as e:
         reason = " ".join(str(e).split()) or type(e).__name__
         raise RenderError(f"{path}: cannot read the texture image ({reason})") from None
