@@ -34,7 +34,7 @@ def probe(path: str | os.PathLike) -> float | None:
     ``AudioError`` (one line naming the file) unless ffmpeg decodes an audio stream from it."""
     path = os.fspath(path)
     if not os.path.isfile(path):
-        raise AudioError(f"{path}: no such sound file")
+        raise AudioError(f"{path}: {'not a file' if os.path.exists(path) else 'no such sound file'}")
     # level+info tags each line with its level: the length is an info line, the cause an error one
     cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-nostdin", "-loglevel", "level+info", "-xerror",
            "-i", path, "-map", "0:a:0", "-t", _PROBE_SECONDS, "-f", "null", "-"]

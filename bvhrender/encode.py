@@ -69,6 +69,8 @@ class Output:
     @classmethod
     def parse(cls, path: str | os.PathLike) -> Output:
         """The output ``path`` names; ``OutputError`` for an unknown extension or a bad pattern."""
+        if not isinstance(path, (str, os.PathLike)) or isinstance(os.fspath(path), bytes):
+            raise OptionError("output", f"must be a file path (str or os.PathLike), got {type(path).__name__}")
         path = os.fspath(path)
         name = os.path.basename(path)
         ext = os.path.splitext(name)[1].lower().lstrip(".")

@@ -37,6 +37,7 @@ from .timeline import MAX_FRAMES
 
 OPTIONS_FILE = "options.json"
 _FRAME = re.compile(r"frame_(\d+)\.png")
+_PNG = b"\x89PNG\r\n\x1a\n"  # the first bytes of every PNG file
 _KEYS = ("frames", "read", "positions", "tolerance", "options")
 # RenderOptions fields whose default changed, with the default they had before: a stored set
 # without the field was made before it existed or changed, so it meant the old default.
@@ -200,6 +201,9 @@ def image(path: Path) -> np.ndarray:
 
     if not path.is_file():
         raise StoredError(path, "no golden image", "write it with --update")
+    with open(path, "rb") as f:
+        if f.read(len(_PNG)) != _PNG:  # (imageio's own error would suggest installing packages)
+            raise StoredError(path, "not a PNG image")
     try:
         props = iio.improps(path)
         shape = props.shape

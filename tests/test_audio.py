@@ -123,12 +123,15 @@ def test_sound_is_refused_for_gif_and_png_before_any_work(tmp_path, walk):
 
 @pytest.mark.parametrize("content, fragment", [
     (None, "no such sound file"),
+    ("pipe", "bad.wav: not a file"),  # it is there, but no regular file (nor is /dev/zero)
     (b"not a sound at all\n" * 50, "not a sound file bvhrender can read"),
     (b"RIFF\x24\x00\x00\x00WAVEfmt ", "not a sound file bvhrender can read"),  # a WAV cut off in its header
 ])
 def test_a_bad_sound_file_is_one_line_before_any_rendering_and_the_target_is_untouched(tmp_path, content, fragment):
     track = tmp_path / "bad.wav"
-    if content is not None:
+    if content == "pipe":
+        os.mkfifo(track)
+    elif content is not None:
         track.write_bytes(content)
     target = tmp_path / "a.mp4"
     target.write_bytes(b"the old video")

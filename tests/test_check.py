@@ -422,10 +422,12 @@ def test_an_unreadable_or_resized_golden_image_fails_only_its_frame(made, gdir, 
     truncated.write_bytes(truncated.read_bytes()[:200])
     iio.imwrite(resized, iio.imread(resized)[:60, :80])
     (gdir / "frame_00039.png").unlink()
+    (gdir / "frame_00000.png").write_text("merge conflict <<<<<<<\n")  # no image at all
     [result] = run(clip, gdir, Settings(), set(), failures=tmp_path / "f")
     assert result.error is None
     notes = {f.frame: f.note for f in result.frames if not f.passed}
-    assert sorted(notes) == [13, 26, 39]
+    assert sorted(notes) == [0, 13, 26, 39]
+    assert notes[0] == f"{gdir / 'frame_00000.png'}: not a PNG image; rewrite it with --update"
     assert notes[13].startswith(f"{truncated}: unreadable golden image (")
     assert "sizes differ" in notes[26] and "80x60" in notes[26] and f"{W}x{H}" in notes[26]
     shown = tmp_path / "f" / "walk" / "frame_00026.rendered.png"  # the render, for CI to show (no diff: other sizes)

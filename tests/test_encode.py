@@ -62,6 +62,12 @@ def test_output_kind_rejects(path):
     assert "\n" not in str(e.value)
 
 
+def test_an_output_given_as_bytes_is_refused_naming_what_it_takes():
+    for path in (b"clip.mp4", 3):
+        with pytest.raises(OptionError, match=r"must be a file path \(str or os.PathLike\), got (bytes|int)$"):
+            Output.parse(path)
+
+
 def test_unknown_extension_names_supported_ones():
     with pytest.raises(OutputError, match=r"\.mp4, \.gif or \.png"):
         Output.parse("clip.webm")

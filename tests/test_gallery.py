@@ -196,8 +196,12 @@ def test_gallery_errors_are_one_line(tmp_path, rendered):
                           status=2)
     broken = tmp_path / "broken"
     (broken / FOLDER).mkdir(parents=True)
-    (broken / FOLDER / "report.json").write_text("{not json")
-    assert_one_line_error(run_bvhrender("gallery", broken), "report.json", "not a bvhrender batch report")
+    for text, why in (("{not json", "(not JSON: "), ("[]", '(expected an object with a "files" list)'),
+                      ('{"files": [3]}', "(a file without its input or status)")):
+        (broken / FOLDER / "report.json").write_text(text)
+        result = run_bvhrender("gallery", broken)
+        assert_one_line_error(result, "report.json", "not a bvhrender batch report", why)
+        assert "Error" not in result.stderr  # no Python exception names
     assert not (broken / "index.html").exists()
 
 

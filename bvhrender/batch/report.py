@@ -164,23 +164,31 @@ def _entries(report: Path) -> list[dict[str, Any]]:
     """The files of one kept report, each with ``output_path`` and ``poster_path`` resolved
     from where the report lies (None where it has none); ``BVHRenderError`` naming the report
     when it is not one."""
+    def refused(why: str) -> BVHRenderError:
+        return BVHRenderError(f"{report}: not a bvhrender batch report ({why})")
+
     try:
         doc = json.loads(report.read_bytes())
-        root = report.parent / doc.get("root", "..")
-        found = []
-        for entry in doc["files"]:
-            entry = dict(entry)
-            for field in ("output", "poster"):
-                rel = entry.get("rel_" + field)
-                entry[field + "_path"] = os.path.abspath(root / rel) if isinstance(rel, str) else None
-            if not isinstance(entry.get("input"), str) or entry.get("status") not in (RENDERED, SKIPPED, FAILED):
-                raise ValueError("a file without its input or status")
-            found.append(entry)
-        return found
     except OSError as e:
         raise BVHRenderError(f"{report}: cannot read the report: {e.strerror or e}") from None
-    except (ValueError, KeyError, TypeError, AttributeError) as e:
-        raise BVHRenderError(f"{report}: not a bvhrender batch report ({type(e).__name__}: {e})") from None
+    except (ValueError, RecursionError) as e:  # not UTF-8 or not JSON
+        raise refused(f"not JSON: {' '.join(str(e).split())}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("files"), list):
+        raise refused('expected an object with a "files" list')
+    root = doc.get("root", "..")
+    if not isinstance(root, str):
+        raise refused('"root" is not a path')
+    found = []
+    for entry in doc["files"]:
+        if not isinstance(entry, dict) or not isinstance(entry.get("input"), str) or entry.get("status") not in (
+                RENDERED, SKIPPED, FAILED):
+            raise refused("a file without its input or status")
+        entry = dict(entry)
+        for field in ("output", "poster"):
+            rel = entry.get("rel_" + field)
+            entry[field + "_path"] = os.path.abspath(report.parent / root / rel) if isinstance(rel, str) else None
+        found.append(entry)
+    return found
 
 
 def kept_reports(folder: str | os.PathLike) -> list[Path]:
