@@ -131,7 +131,7 @@ class Labels:
             i = group[0]
             room = vp[2] - 2 * margin
             y = max(vp[1] + 5 * sc, top if vp[1] == 0 else 0)
-            if named:
+            if named and (name or stamped):  # a tile too narrow for any of its name shows none
                 mask = text_mask(name + ("  " if stamped else ""), sc) if name else None
                 self.parts.append(_Part(vp[0] + margin, y, mask, clocks[i] if stamped else None, room, TEXT_COLOR))
                 y += LINE_HEIGHT * sc

@@ -297,6 +297,15 @@ def test_a_narrow_tiles_label_drops_the_clip_name_before_cutting_the_view():
     assert tile_names(["walk01_sci_e007"] * 2, views, [width(20)] * 2, 1, [0, 0]) == views
 
 
+
+def test_tiles_too_narrow_for_any_name_render_without_one(cli, tmp_path):
+    # 16 pixels a tile: not one letter of a view's name fits, with or without the stamp
+    for extra in ([], ["--label"]):
+        out = tmp_path / f"narrow{len(extra)}.png"
+        result = cli(WALK, "-o", out, "--size", "32x32", "--views", "front,side", "--start", "3", "-q", *extra)
+        assert result.exit_code == 0, result.output
+        assert iio.imread(out).shape == (32, 32, 3)
+
 def test_a_figure_upside_down_is_drawn_upright(tmp_path):
     """A pose estimator's camera coordinates (Y down, Z forward: half a turn about X from Y up)
     draw the very image of the figure upright; its contacts are the same, and info says so."""
