@@ -195,6 +195,11 @@ class Scene:
             from . import body  # on demand: its import is a few tens of ms of start-up
 
             texture = body.load_texture(o.texture) if o.texture else None
+            recoloured = [flag for flag, given in (("--highlight", o.highlight), ("--highlight-frames",
+                          o.highlight_frames), ("--contacts' foot colours", o.contacts)) if given]
+            if recoloured:  # the mesh keeps its own colours: say so rather than drop them unseen
+                self.notes.append(f"body: {', '.join(recoloured)} recolour the capsule styles only "
+                                  "(the body keeps its colours; trails, marks and targets are drawn)")
         for i, c in enumerate(self.clips):
             side = figure.sides(c.names, c.parents)
             side = np.zeros_like(side) if self.overlay else side

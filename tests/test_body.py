@@ -517,3 +517,14 @@ def test_a_rest_pose_with_the_arms_down_binds_to_a_frame_with_them_apart():
     assert body.spread(bind, up) > 2 * body.spread(clip.rest_positions(), up)
     walk = bvhrender.load(WALK)
     np.testing.assert_array_equal(body.bind_world(walk)[:, :3, 3], walk.rest_positions())
+
+
+def test_recolouring_overlays_on_a_body_are_said_not_dropped_unseen(tmp_path):
+    """The mesh keeps its colours: highlights and the feet's contact colours would not show, so
+    the summary says so; a body render without them says nothing of it."""
+    clip = bvhrender.load(WALK)
+    small = dict(width=96, height=72, style="body", start=40, end=43)
+    stats = bvhrender.render(clip, tmp_path / "a_%02d.png", highlight_frames="40:60", contacts=True, **small)
+    note, = [n for n in stats.notes if n.startswith("body: ")]
+    assert note.startswith("body: --highlight-frames, --contacts' foot colours recolour the capsule styles only")
+    assert not [n for n in bvhrender.render(clip, tmp_path / "b_%02d.png", **small).notes if n.startswith("body")]
