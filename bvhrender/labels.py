@@ -124,17 +124,24 @@ class Labels:
                                         TEXT_COLOR))
             return
         named = len(tiles) > 1 or stamped
+        labelled = ([names[group[0]] for _, group, _ in tiles], [view for _, _, view in tiles],
+                    [vp[2] - 2 * margin for vp, _, _ in tiles], sc)
+        labels = tile_names(*labelled, [0] * len(tiles))
         keeps = [len("  " + stamp(clocks[group[0]], length - 1)) if stamped else 0 for _, group, _ in tiles]  # widest
-        labels = tile_names([names[group[0]] for _, group, _ in tiles], [view for _, _, view in tiles],
-                            [vp[2] - 2 * margin for vp, _, _ in tiles], sc, keeps)
+        beside = tile_names(*labelled, keeps)
+        own_line = stamped and beside != labels  # a stamp beside the names would cut them: it goes below
+        labels = labels if own_line else beside
         for (vp, group, _), name in zip(tiles, labels):
             i = group[0]
             room = vp[2] - 2 * margin
             y = max(vp[1] + 5 * sc, top if vp[1] == 0 else 0)
-            if named and (name or stamped):  # a tile too narrow for any of its name shows none
-                mask = text_mask(name + ("  " if stamped else ""), sc) if name else None
-                self.parts.append(_Part(vp[0] + margin, y, mask, clocks[i] if stamped else None, room, TEXT_COLOR))
-                y += LINE_HEIGHT * sc
+            clock = clocks[i] if stamped else None
+            lines = [(name, None), ("", clock)] if own_line else [(name + ("  " if name and stamped else ""), clock)]
+            for text, at in lines if named else ():
+                if text or at:  # a tile too narrow for any of its name shows none
+                    self.parts.append(_Part(vp[0] + margin, y, text_mask(text, sc) if text else None, at, room,
+                                            TEXT_COLOR))
+                    y += LINE_HEIGHT * sc
             titled = bool(self._hidden) and len(tiles) == 1  # one tile: the title is its caption
             caption = captions[i] if not titled else None
             if caption:

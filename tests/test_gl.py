@@ -109,7 +109,7 @@ def test_the_scenes_bounds_for_a_chunk_are_each_frames_own(clips, options):
 @pytest.mark.parametrize("clips, options, share", [
     # four columns of samples: the figures come over their captions
     (["samples"], dict(layout="grid", columns=4, width=640, height=480, camera="follow"), 0.8),
-    ([WALK, ZOMBIE], dict(layout="side", label=True, title="a title over both tiles"), 0.1)])
+    ([WALK, ZOMBIE], dict(layout="side", label=True, title="a title over both tiles", width=320, height=240), 0.1)])
 def test_fixed_labels_kept_in_the_background_look_as_drawn_each_frame(tmp_path, clips, options, share, renderer,
                                                                       monkeypatch):
     """Names and captions, the same every frame, are kept in the cached background and drawn

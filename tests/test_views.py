@@ -349,3 +349,28 @@ def test_up_minus_y_turns_upright_a_figure_whose_names_show_no_head(tmp_path):
     assert np.array_equal(upright, turned)
     flipped = next(bvhrender.frames(down, indices=[20], width=160, height=120))  # auto: as stored, head down
     assert not np.array_equal(flipped, next(bvhrender.frames(down, indices=[20], width=160, height=120, up="-y")))
+
+
+def test_a_stamp_that_would_cut_the_tiles_names_goes_on_a_line_of_its_own():
+    """--label in narrow tiles: each tile's name and view as they fit alone (fixed labels, kept
+    in the cached background), the frame stamp on the line below, where beside them it left
+    only "f..." of the view; where all fits on one line, one line."""
+    from bvhrender.font import ADVANCE, text_mask
+    from bvhrender.labels import label_scale, tile_names
+
+    for size, lines in (((240, 120), 2), ((1280, 240), 1)):
+        frame = bvhrender.prepare(WALK, width=size[0], height=size[1], views=("front", "top"), label=True).frame(99)
+        names = [lab for lab in frame.labels if lab.fixed]
+        stamps = [lab for lab in frame.labels if not lab.fixed]
+        assert len(stamps) == 2
+        if lines == 1:
+            assert not names  # name, view and stamp: one changing label a tile
+            continue
+        sc, room = label_scale(size[1]), 120 - 12
+        alone = tile_names(["bvhtoolbox_walk01_sci_e007"] * 2, ["front", "top"], [room] * 2, sc, [0, 0])
+        assert alone[0].endswith(": front") and alone[1].endswith(": top")
+        assert [n.mask.shape for n in names] == [text_mask(t, sc).shape for t in alone]
+        assert all(s.y > n.y for s, n in zip(stamps, names))
+        stamp_chars = len("  frame 100  4.17 s")
+        beside = tile_names(["bvhtoolbox_walk01_sci_e007"] * 2, ["front", "top"], [room] * 2, sc, [stamp_chars] * 2)
+        assert len(beside[0]) < len("front") + 2 < len(alone[0]), (beside, room // ADVANCE)
