@@ -382,6 +382,16 @@ def test_cli_batch_says_a_samples_files_warning_once_and_counts_its_samples(tmp_
     assert result.stderr.count("no sound track") == 1 and "rendered 3, skipped 0, failed 0" in result.stderr
 
 
+def test_cli_batch_says_which_shard_had_no_files(tmp_path):
+    """A shard that none of the matching files falls in says so, not that none match."""
+    src = tmp_path / "in"
+    write_bvh(src / "take.bvh", 3)
+    empty = "1/2" if dataset.in_shard("take.bvh", 0, 2) else "0/2"
+    result = run_bvhrender("batch", src, "-o", tmp_path / "out", "--shard", empty, "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    assert f"none match **/*.bvh under {src} in shard {empty}" in result.stderr
+
+
 @pytest.mark.parametrize("args, flag", [(["--glob", "../*.bvh"], "--glob"), (["--shard", "2/2"], "--shard"),
                                         (["--size", "97x72"], "--size")])
 def test_cli_batch_usage_errors_exit_2_naming_the_flag(tmp_path, args, flag):

@@ -131,7 +131,8 @@ def batch_command(in_dir: str, out_dir: str, fmt: str, pattern: str, jobs: int |
     def planned(total: int) -> None:
         bar.total = total
         if not total and not quiet:
-            bar.say(f"no files to render: none match {pattern} under {in_dir}" if not skip_existing
+            in_shard = f" in shard {shard[0]}/{shard[1]}" if shard else ""  # the files may match, in other shards
+            bar.say(f"no files to render: none match {pattern} under {in_dir}{in_shard}" if not skip_existing
                     else "nothing to render: every output is up to date")
 
     last: str | None = None  # the file of the last record: a file of samples has one per sample, in a row
