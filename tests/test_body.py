@@ -343,11 +343,12 @@ def test_texture_errors(tmp_path):
     out = tmp_path / "a.png"
     r = run_bvhrender(WALK, "-o", out, "--texture", tmp_path / "nothing.png", "--start", "0", "--end", "1",
                       "--style", "body")
-    assert "texture" in assert_one_line_error(r, "nothing.png") and not out.exists()
-    (tmp_path / "text.png").write_text("not an image")
-    r = run_bvhrender(WALK, "-o", out, "--texture", tmp_path / "text.png", "--start", "0", "--end", "1",
-                      "--style", "body")
-    assert_one_line_error(r, "text.png")
+    assert "no such texture image" in assert_one_line_error(r, "nothing.png") and not out.exists()
+    for name, text in [("text.png", "not an image"), ("tiny.png", "hi")]:  # not imageio's plugins' complaints
+        (tmp_path / name).write_text(text)
+        r = run_bvhrender(WALK, "-o", out, "--texture", tmp_path / name, "--start", "0", "--end", "1",
+                          "--style", "body")
+        assert assert_one_line_error(r, name).endswith(f"{name}: the texture is not an image file (PNG, JPEG, ...)")
     r = run_bvhrender(WALK, "-o", out, "--texture", checker(tmp_path / "c.png"), "--start", "0", "--end", "1")
     assert_one_line_error(r, "--texture", "body", status=2)
     assert not out.exists()

@@ -20,7 +20,12 @@ def load_texture(path: str) -> np.ndarray:
     try:
         with warnings.catch_warnings():  # Pillow warns of images over 89 megapixels; this one is shrunk below
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            Image.open(path).close()  # a file that is no image said so, where imageio would blame its plugins
             image = np.asarray(iio.imread(path))
+    except FileNotFoundError:
+        raise RenderError(f"{path}: no such texture image") from None
+    except Image.UnidentifiedImageError:
+        raise RenderError(f"{path}: the texture is not an image file (PNG, JPEG, ...)") from None
     except Exception as e:
         reason = " ".join(str(e).split()) or type(e).__name__
         raise RenderError(f"{path}: cannot read the texture image ({reason})") from None
