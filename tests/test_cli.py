@@ -119,9 +119,10 @@ def test_an_option_that_does_not_fit_the_input_names_its_flag(cli, tmp_path):
 
 
 def test_every_command_takes_the_common_flags(cli):
-    for command in ("render", "batch", "check", "sheet"):
+    for command in ("render", "batch", "check", "sheet", "onion"):
         text = cli(command, "--help").stdout
         assert all(flag in text for flag in ("-q, --quiet", "--device", "--positions")), command
+        assert text.count("#rgb") == 3, command  # --bg, --color, --highlight-color take it as the README says
     assert "--positions" in cli("info", "--help").stdout
 
 

@@ -55,9 +55,9 @@ PICTURE: list[Spec] = [
                      help="The up axis of the capture; -y or -z: its head points down that axis "
                           "(camera coordinates), and it is drawn upright.")),
     (("--bg", "background"), dict(type=params.COLOR, default=_DEFAULTS.background, show_default=True,
-                                  help="Background colour (#rrggbb or a name).")),
+                                  help="Background colour (#rrggbb, #rgb or a name).")),
     (("--color",), dict(type=params.COLOR, default=_DEFAULTS.color, show_default=True,
-                        help="Skeleton colour (#rrggbb or a name).")),
+                        help="Skeleton colour (#rrggbb, #rgb or a name).")),
     (("--texture",), dict(type=click.Path(dir_okay=False), default=None,
                           help="An image (PNG, JPEG) wrapped around each limb of --style body.")),
     (("--title",), dict(default=None, help="A caption across the top of the frames, word-wrapped.")),
@@ -80,7 +80,7 @@ OVERLAYS: list[Spec] = [
                                    help="The whole figure in the highlight colour on these half-open ranges of the "
                                         "capture: frames (0:20,150:196) or times (0s:1.5s).")),
     (("--highlight-color",), dict(type=params.COLOR, default=_DEFAULTS.highlight_color, show_default=True,
-                                  help="The highlight colour (#rrggbb or a name).")),
+                                  help="The highlight colour (#rrggbb, #rgb or a name).")),
     (("--targets",), dict(type=click.Path(dir_okay=False), default=None, metavar="FILE.npy",
                           help="Target points drawn as markers: (K, 3), or per frame (F, K, 3) with NaN rows for "
                                "none, in the clip's file units.")),
