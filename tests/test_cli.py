@@ -233,17 +233,6 @@ def test_a_render_stopped_after_some_frames_leaves_the_target_as_it_was(tmp_path
     assert os.listdir(tmp_path) == ["long.mp4"]
 
 
-def test_a_stop_while_ffmpeg_finishes_leaves_the_target_as_it_was(tmp_path):
-    """Every frame sent, the GIF's palette still being made (a second at 640x480): the stop
-    ends the run there, and the old GIF is not replaced by the new one."""
-    out = tmp_path / "walk.gif"
-    out.write_bytes(b"the render from yesterday")
-    status, text = _render_on_a_terminal([WALK, "-o", out, "--size", "640x480", "--fps", "50"], 209, signal.SIGINT)
-    assert status == 130 and "interrupted" in text
-    assert out.read_bytes() == b"the render from yesterday"
-    assert os.listdir(tmp_path) == ["walk.gif"]
-
-
 @pytest.mark.parametrize("delay", [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6])
 def test_a_stop_signal_at_any_moment_of_start_up_is_exit_130_and_one_line(tmp_path, delay):
     """During imports, the GL context's creation or the shaders' compilation (where a signal

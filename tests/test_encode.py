@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import time
 
 import imageio.v3 as iio
 import imageio_ffmpeg
@@ -335,3 +336,33 @@ def test_alpha_in_rgba_frames_is_ignored(tmp_path, name):
     first = tmp_path / name.replace("%02d", "00")
     decoded = np.frombuffer(list(imageio_ffmpeg.read_frames(str(first)))[1], np.uint8).reshape(48, 64, 3)
     assert np.abs(decoded.astype(int) - (40, 120, 200)).max() <= 8
+
+
+def test_a_stop_while_ffmpeg_finishes_leaves_the_target_as_it_was(tmp_path):
+    """Every frame sent, ffmpeg still making the GIF's palette and applying it (seconds for these
+    noisy frames): a stop signal then, as the CLI defers it, ends the run there, and the old GIF
+    is neither replaced nor joined by a temporary. (A stop waited for the rename before.)"""
+    import signal
+    import threading
+
+    from bvhrender import signals
+
+    out = tmp_path / "walk.gif"
+    out.write_bytes(b"the render from yesterday")
+    noise = np.random.default_rng(0).integers(0, 256, (8, 240, 320, 3), dtype=np.uint8)  # ~1.5 s to finish
+    stopped_in_close = False
+    try:
+        with signals.deferred():
+            sink = open_sink(out, 320, 240, 30, input_format="rgb24")
+            for frame in noise:
+                sink.write(frame)
+            threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+            started = time.monotonic()
+            try:
+                sink.close()
+            except KeyboardInterrupt:
+                stopped_in_close = time.monotonic() - started < 0.5  # at once, not when ffmpeg was done
+    except KeyboardInterrupt:  # raised only as the block ended: after the rename
+        pass
+    assert stopped_in_close
+    assert out.read_bytes() == b"the render from yesterday" and os.listdir(tmp_path) == ["walk.gif"]
