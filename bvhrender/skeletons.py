@@ -136,8 +136,8 @@ def choose(joints: int, spec: str | None, where: str) -> tuple[Rig, str]:
         return rig, "given with --skeleton"
     fits = [rig for rig in PRESETS.values() if len(rig) == joints]
     if len(fits) != 1:
-        raise InputError(f"no skeleton preset has {joints} joints (presets: {listing()}); pass --skeleton rig.json "
-                         'with {"names": [...], "parents": [...]}', where)
+        raise InputError(f"no skeleton preset has {joints} joints (presets: {listing()}); pass a rig.json with "
+                         '{"names": [...], "parents": [...]} (--skeleton, or skeleton= from Python)', where)
     return fits[0], f"the only preset with {joints} joints"
 
 

@@ -188,7 +188,8 @@ def test_plain_data_pickles_of_every_protocol_are_read(tmp_path):
 @pytest.mark.parametrize("array, message", [
     (np.zeros((10, 5)), r"shape \(10, 5\): expected joint positions"),
     (np.zeros((0, 22, 3)), r"shape \(0, 22, 3\): no frames"),
-    (np.zeros((10, 23, 3)), r"no skeleton preset has 23 joints \(presets: t2m \(22 joints\)"),
+    (np.zeros((10, 23, 3)), r"no skeleton preset has 23 joints \(presets: t2m \(22 joints\).*\); pass a rig.json "
+                            r"with .* \(--skeleton, or skeleton= from Python\)$"),
     (np.array(["a", "b"]), r"holds dtype <U1, not numbers"),
 ])
 def test_bad_arrays_name_the_file_and_shape(tmp_path, array, message):
