@@ -315,12 +315,7 @@ class RenderOptions(_Options):
             frame_ranges(self.highlight_frames)
             set_("highlight_frames", self.highlight_frames.strip())
         parse_color(self.highlight_color, "highlight_color")
-        length = self.trail_length
-        if not (isinstance(length, str) and length.strip().lower() == "all"):
-            length = Time.parse(length, "trail_length")
-            if length.amount == 0:
-                raise OptionError("trail_length", "must be longer than 0 (or 'all')")
-        set_("trail_length", "all" if isinstance(length, str) else length)
+        set_("trail_length", parse_trail_length(self.trail_length))
         if self.targets is not None:
             from .targets import check_file
 
@@ -375,6 +370,22 @@ def frame_ranges(text: str | None) -> tuple[tuple[Time, Time], ...]:
                                                   "it starts (the end is not in the range)")
         out.append((start, end))
     return tuple(out)
+
+
+def parse_trail_length(value: Time | str | float) -> Time | str:
+    """How far back a trail reaches: a time (``30`` frames, ``1s``) longer than 0, or ``all``."""
+    if isinstance(value, str) and value.strip().lower() == "all":
+        return "all"
+    try:
+        length = Time.parse(value, "trail_length")
+    except OptionError as e:
+        if "neither" not in e.reason:
+            raise
+        raise OptionError("trail_length", f"{value!r} is neither a frame number, seconds nor 'all' "
+                                          "(e.g. 30, 1s or all)") from None
+    if length.amount == 0:
+        raise OptionError("trail_length", "must be longer than 0 (or 'all')")
+    return length
 
 
 @dataclass(frozen=True)

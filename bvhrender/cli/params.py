@@ -11,7 +11,7 @@ from typing import Any
 import click
 
 from ..errors import OptionError
-from ..options import STYLES, Time, frame_ranges, parse_color, parse_floor, parse_size, parse_views
+from ..options import STYLES, Time, frame_ranges, parse_color, parse_floor, parse_size, parse_trail_length, parse_views
 
 # Library field -> command-line flag, where they differ by more than "--" and dashes.
 FLAGS = {"width": "--size", "height": "--size", "size": "--size", "background": "--bg",
@@ -70,12 +70,7 @@ class SpanType(_LibraryType):
     name = "time|all"
 
     def parse(self, text: str) -> Time | str:
-        if text.strip().lower() == "all":
-            return "all"
-        length = Time.parse(text, "trail_length")
-        if length.amount == 0:
-            raise OptionError("trail_length", "must be longer than 0 (or 'all')")
-        return length
+        return parse_trail_length(text)
 
 
 class RangesType(_LibraryType):
