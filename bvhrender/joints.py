@@ -130,8 +130,8 @@ def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, 
     if len(joint_names) != len(rig) or not all(isinstance(n, str) for n in joint_names):
         raise OptionError("names", f"must be {len(rig)} strings, one per joint")
     if fps is None:
-        rate, fps_reason = rig.fps or skeletons.DEFAULT_FPS, (f"{rig.name}'s dataset rate" if rig.fps else
-                                                              "the default for arrays")
+        given = f"{rig.name}'s dataset rate" if rig.name in skeletons.PRESETS else f"the rate {rig.name} gives"
+        rate, fps_reason = rig.fps or skeletons.DEFAULT_FPS, given if rig.fps else "the default for arrays"
     else:
         rate, fps_reason = ReadOptions(input_fps=fps).input_fps, "given"
     parents = np.asarray(rig.parents, np.int64)

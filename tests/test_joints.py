@@ -216,6 +216,7 @@ def test_skeleton_flag_presets_and_rig_files(tmp_path, walk_npy):
     rig.write_text(json.dumps({"names": [f"j{i}" for i in range(22)], "parents": [-1] + list(range(21)), "fps": 60}))
     clip = bvhrender.load(walk_npy, skeleton=str(rig))
     assert clip.names[3] == "j3" and clip.parents[5] == 4 and clip.fps == 60
+    assert clip.fps_reason == "the rate rig.json gives"  # a rig file is no dataset
     rig.write_text(json.dumps({"names": ["a", "b"], "parents": [-1, 1]}))
     with pytest.raises(InputError, match=r"rig.json: joint 1 \('b'\) has parent 1"):
         skeletons.named(str(rig))
