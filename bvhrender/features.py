@@ -20,6 +20,21 @@ def joints_of(width: int) -> int | None:
     return WIDTHS.get(width)
 
 
+_CONTACT_SLACK = 0.5  # how far outside 0..1 a foot contact may stray before the vectors look normalised
+
+
+def normalised_doubt(features: np.ndarray) -> str | None:
+    """What says that feature vectors (F, 12J - 1) are still normalised, or None: their last
+    four values, the foot contacts, are 0 or 1 in the datasets (a model's near that), but
+    (c - mean) / std falls well outside (-0.8 and 1.2 for HumanML3D's)."""
+    contacts = np.asarray(features[:, -4:], np.float64)
+    low, high = float(contacts.min()), float(contacts.max())
+    if low >= -_CONTACT_SLACK and high <= 1 + _CONTACT_SLACK:
+        return None
+    return (f"its foot contacts (the last 4 values) span {low:.2f} to {high:.2f}, not 0 to 1: the vectors look "
+            "normalised; pass --mean and --std (the dataset's Mean.npy and Std.npy)")
+
+
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Vectors ``v`` (..., 3) rotated by unit quaternions ``q`` (..., 4) as (w, x, y, z)."""
     w, u = q[..., :1], q[..., 1:]

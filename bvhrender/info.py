@@ -47,7 +47,8 @@ def describe(clip: Motion) -> dict[str, Any]:
         orders = Counter("".join(c[0] for c in sk.channels[j] if c.endswith("rotation")) or "-" for j in joints)
         out.update(channels=sk.num_channels, rotation_orders=dict(orders.most_common()))
     if isinstance(clip, JointClip):
-        out.update(skeleton=clip.rig_reason, fps_source=clip.fps_reason, caption=clip.caption, sample=clip.part)
+        out.update(skeleton=clip.rig_reason, fps_source=clip.fps_reason, caption=clip.caption, sample=clip.part,
+                   doubt=clip.doubt)
     out.update({
         "frames": clip.num_frames,
         "frame_time": clip.frame_time,
@@ -98,6 +99,8 @@ def format_text(summary: dict[str, Any]) -> str:
         rate = f"{summary['fps']:.6g} fps ({summary['fps_source']}; --input-fps to change)"
     if summary.get("caption"):
         lines.append(f"caption:     {summary['caption']}")
+    if summary.get("doubt"):
+        lines.append(f"warning:     {summary['doubt']}")
     lines += [
         f"frames:      {summary['frames']} at {rate}",
         f"duration:    {summary['duration']:.3f} s",

@@ -21,13 +21,16 @@ from .skeleton import Skeleton
 class JointClip(Motion):
     """Joint positions ``frames`` (F, J*3) in file units, on ``skeleton`` (whose offsets are a
     rest pose made from the positions), ``frame_time`` seconds apart. ``rig_reason`` and
-    ``fps_reason`` say which skeleton and frame rate were taken and why (``info`` prints them)."""
+    ``fps_reason`` say which skeleton and frame rate were taken and why, ``doubt`` what looks
+    wrong with the file's numbers (``info`` and the render's summary say them)."""
 
     def __init__(self, skeleton: Skeleton, frames: np.ndarray, frame_time: float, *, source: str = "<string>",
-                 caption: str | None = None, part: str | None = None, rig_reason: str = "", fps_reason: str = ""):
+                 caption: str | None = None, part: str | None = None, rig_reason: str = "", fps_reason: str = "",
+                 doubt: str | None = None):
         super().__init__(skeleton, frames, frame_time, source, width=3 * len(skeleton), caption=caption, part=part)
         self.rig_reason = rig_reason
         self.fps_reason = fps_reason
+        self.doubt = doubt
 
     def positions_from(self, values: np.ndarray) -> np.ndarray:
         return np.asarray(values, np.float64).reshape(len(values), -1, 3)
@@ -49,7 +52,7 @@ class JointClip(Motion):
 
     def _derive(self, frames: np.ndarray, frame_time: float) -> JointClip:
         return JointClip(self.skeleton, frames, frame_time, source=self.source, caption=self.caption,
-                         part=self.part, rig_reason=self.rig_reason, fps_reason=self.fps_reason)
+                         part=self.part, rig_reason=self.rig_reason, fps_reason=self.fps_reason, doubt=self.doubt)
 
 
 IN_MEMORY = "<array>"  # what errors call positions that came from no file (the clip's source stays "<string>")
@@ -112,7 +115,7 @@ def as_positions(array: np.ndarray, where: str) -> np.ndarray:
 
 def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, fps: float | None = None,
          names: Sequence[str] | None = None, source: str = "<string>", caption: str | None = None,
-         part: str | None = None) -> JointClip:
+         part: str | None = None, doubt: str | None = None) -> JointClip:
     """A ``JointClip`` of joint positions in any ``layout``: ``skeleton`` a preset name, a rig
     file, a ``Rig`` or None (the one preset with J joints); ``fps`` the capture's rate (default
     the preset's dataset rate, else 30); ``names`` replace the rig's joint names. Errors name
@@ -139,7 +142,7 @@ def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, 
     sk = Skeleton(joint_names, parents, skeletons.bone_offsets(parents, positions), np.zeros(n, bool),
                   tuple(() for _ in range(n)), np.zeros(n, np.int64))
     return JointClip(sk, positions.reshape(len(positions), -1), 1.0 / rate, source=source, caption=caption,
-                     part=part, rig_reason=f"{rig.name}: {reason}", fps_reason=fps_reason)
+                     part=part, rig_reason=f"{rig.name}: {reason}", fps_reason=fps_reason, doubt=doubt)
 
 
 def from_joints(positions: np.ndarray, skeleton: str | None = None, fps: float | None = None,

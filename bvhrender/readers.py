@@ -177,11 +177,13 @@ def _clip(array: np.ndarray, read: ReadOptions, where: str, *, caption: str | No
     if layout != "features" and read.mean is not None:
         raise OptionError("mean", f"{where} holds joint positions {array.shape}; --mean/--std de-normalise "
                                   "feature vectors only")
+    doubt = None
     if layout == "features":
         joints.check_frames(array, where)  # what the file holds, not what it decodes to
+        doubt = features.normalised_doubt(array) if read.mean is None else None
         array = features.decode(_denormalised(array, read, where))
     return joints.make(array, skeleton=read.skeleton, fps=read.input_fps, source=where, caption=caption,
-                       part=part)
+                       part=part, doubt=doubt)
 
 
 def _denormalised(array: np.ndarray, read: ReadOptions, where: str) -> np.ndarray:

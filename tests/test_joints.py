@@ -76,6 +76,30 @@ def test_feature_vectors_decode_to_the_positions_they_encode(tmp_path):
     np.testing.assert_allclose(clip.world_positions(), walk, atol=1e-9)
 
 
+def test_feature_vectors_still_normalised_are_said_to_look_so(tmp_path):
+    """Without --mean/--std normalised vectors decode to nonsense: their foot contacts, 0 or 1 in
+    the datasets, fall well outside that, and info and the render's summary say what to pass."""
+    walk = t2m_walk(40).astype(np.float64)
+    walk -= walk[:1, :1] * np.array([1.0, 0.0, 1.0])
+    feats = encode_features(walk, np.zeros(len(walk)))
+    feats[:, -4:] = (np.arange(len(walk))[:, None] // 10 + np.arange(4)) % 2  # steps: 0 or 1
+    mean, std = feats.mean(axis=0), feats.std(axis=0) + 1e-3
+    np.save(tmp_path / "raw.npy", feats)
+    np.save(tmp_path / "gen.npy", (feats - mean) / std)
+    np.save(tmp_path / "Mean.npy", mean)
+    np.save(tmp_path / "Std.npy", std)
+    assert bvhrender.load(tmp_path / "raw.npy").doubt is None
+    doubt = bvhrender.load(tmp_path / "gen.npy").doubt
+    assert doubt.startswith("its foot contacts (the last 4 values) span -1.00 to 1.00, not 0 to 1") and (
+        doubt.endswith("pass --mean and --std (the dataset's Mean.npy and Std.npy)"))
+    stats_given = dict(mean=str(tmp_path / "Mean.npy"), std=str(tmp_path / "Std.npy"))
+    assert bvhrender.load(tmp_path / "gen.npy", **stats_given).doubt is None
+    info = run_bvhrender("info", tmp_path / "gen.npy")
+    assert info.returncode == 0 and f"warning:     {doubt}" in info.stdout
+    stats = bvhrender.render(tmp_path / "gen.npy", tmp_path / "g.png", width=96, height=72, start=3)
+    assert f"{tmp_path / 'gen.npy'}: {doubt}" in stats.notes
+
+
 def test_kit_features_decode_with_the_kit_preset(tmp_path):
     rng = np.random.default_rng(1)
     feats = rng.normal(size=(12, 251)) * 0.01
