@@ -276,6 +276,21 @@ def rows(src: Path, out: Path, **kwargs) -> list[dict]:
     return json.loads(report.read_text())["files"]
 
 
+def test_the_readings_own_files_among_the_motions_are_no_inputs(tmp_path):
+    """HumanML3D keeps Mean.npy and Std.npy beside its folders of vectors: given as --mean and
+    --std they are the reading's, not two failed captures (the run exited 1)."""
+    from motion_synth import encode_features
+
+    src, out = tmp_path / "HumanML3D", tmp_path / "out"
+    (src / "new_joint_vecs").mkdir(parents=True)
+    feats = encode_features(t2m_walk(6).astype(np.float64), np.zeros(6))
+    np.save(src / "new_joint_vecs" / "000001.npy", feats)
+    np.save(src / "Mean.npy", np.zeros(263))
+    np.save(src / "Std.npy", np.ones(263))
+    found = rows(src, out, read=ReadOptions(mean=str(src / "Mean.npy"), std=str(src / "Std.npy")))
+    assert [(Path(r["input"]).name, r["status"]) for r in found] == [("000001.npy", "rendered")]
+
+
 def test_a_samples_file_is_a_record_and_an_output_per_sample(tmp_path):
     src, out = tmp_path / "in", tmp_path / "out"
     results = samples_dataset(src)

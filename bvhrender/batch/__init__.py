@@ -187,7 +187,8 @@ def run(
     if targets_dir is not None and not os.path.isdir(targets_dir):
         raise OptionError("targets_dir", f"{os.fspath(targets_dir)!r} is not a folder")
     the_plan = plan.make(in_dir, out_dir, fmt, pattern, shard, posters=gallery, targets_dir=targets_dir,
-                         read=None if options.layout in TOGETHER else read)
+                         read=None if options.layout in TOGETHER else read,
+                         aside=tuple(p for p in (read.mean, read.std, read.skeleton) if p is not None))
     if report is not None and (replaced := _replaced_by_report(the_plan, Path(report), Path(out_dir), gallery)):
         raise OptionError("report", f"{os.fspath(report)!r} would replace {replaced}")
     if gallery:

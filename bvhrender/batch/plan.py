@@ -150,11 +150,15 @@ class Plan:
         return None
 
 
-def _captures(in_dir: str | os.PathLike, out_dir: str | os.PathLike, pattern: str) -> list[PurePosixPath]:
-    """The files ``pattern`` picks, less those under an output folder inside the input folder."""
+def _captures(in_dir: str | os.PathLike, out_dir: str | os.PathLike, pattern: str,
+              aside: tuple[str, ...] = ()) -> list[PurePosixPath]:
+    """The files ``pattern`` picks, less those under an output folder inside the input folder
+    and the reading's own files (``aside``: HumanML3D's Mean.npy and Std.npy sit among its
+    motions, and ``--glob '**/*.npy'`` would pick them)."""
     found = dataset.discover(in_dir, pattern)
     nested = files.inside(out_dir, in_dir) and os.path.realpath(out_dir) != os.path.realpath(in_dir)
-    return [rel for rel in found if not (nested and files.inside(Path(in_dir, rel), out_dir))]
+    return [rel for rel in found if not (nested and files.inside(Path(in_dir, rel), out_dir))
+            and not any(files.same_file(Path(in_dir, rel), path) for path in aside)]
 
 
 def _size(path: str) -> int:
@@ -172,14 +176,16 @@ def _written(base: Output, parts: tuple[str, ...]) -> list[Output]:
 
 def make(in_dir: str | os.PathLike, out_dir: str | os.PathLike, fmt: str, pattern: str = dataset.DEFAULT_GLOB,
          shard: tuple[int, int] | None = None, posters: bool = False,
-         targets_dir: str | os.PathLike | None = None, read: ReadOptions | None = None) -> Plan:
+         targets_dir: str | os.PathLike | None = None, read: ReadOptions | None = None,
+         aside: tuple[str, ...] = ()) -> Plan:
     """The plan for shard ``shard`` (K, N) of the files under ``in_dir`` (all with None), each
     job with a poster beside its output when ``posters`` and its targets from ``targets_dir``
     (``a/b.bvh``: ``a/b.npy`` there, if it exists). With ``read``, a file of several samples
     (``readers.count_samples``, which reads each NumPy file's header, or a pickle whole) is a job
     of an output per sample, each checked as a file's own output is; without (``--layout grid`` or ``overlay``),
-    every file is one output. Reads only: nothing is written or removed."""
-    relatives = _captures(in_dir, out_dir, pattern)
+    every file is one output. ``aside``: files the reading takes (``--mean``, ``--std``, a rig),
+    never inputs. Reads only: nothing is written or removed."""
+    relatives = _captures(in_dir, out_dir, pattern, aside)
     inputs, outputs = _Places(), _Places()
     targets: dict[PurePosixPath, list[Path]] = {}  # each output: a video, or a sequence's folder
     places: dict[PurePosixPath, tuple[Output, tuple[str, ...], list[Output]] | OutputError] = {}
