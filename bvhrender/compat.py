@@ -31,9 +31,10 @@ _SCALE = {"kit": 0.003, "humanml": 1.3, "humanact12": 1.5, "uestc": 1.5}
 
 
 def _rig(kinematic_tree: Sequence[Sequence[int]], joints: int) -> skeletons.Rig:
-    """The skeleton the chains describe: a preset's (with its joint names, so sides are tinted)
-    when they make that preset's tree, in any order (action2motion's humanact12 chains are
-    SMPL's), else joints named by number."""
+    """The skeleton the chains describe: a preset's of that many joints (with its joint names,
+    so sides are tinted) when every bone they draw is one of its bones, in any order, and only
+    its leaves go undrawn (action2motion's humanact12 chains are SMPL's; MDM draws its 24 SMPL
+    joints with t2m's chains, the hands left out), else joints named by number."""
     parents = [-1] * joints
     for chain in kinematic_tree:
         chain = [int(j) for j in chain]
@@ -41,8 +42,11 @@ def _rig(kinematic_tree: Sequence[Sequence[int]], joints: int) -> skeletons.Rig:
             if not (0 <= parent < joints and 0 <= child < joints):
                 raise OptionError("kinematic_tree", f"joint {max(parent, child)} is not among the {joints} joints")
             parents[child] = parent
+    drawn = {child: parent for child, parent in enumerate(parents) if parent >= 0}
     for preset in skeletons.PRESETS.values():
-        if preset.parents == tuple(parents):
+        undrawn = [j for j, p in enumerate(preset.parents) if p >= 0 and j not in drawn]
+        if (len(preset) == joints and drawn and all(preset.parents[c] == p for c, p in drawn.items())
+                and not any(p in undrawn for p in preset.parents)):
             return preset
     names = tuple(f"joint{j}" for j in range(joints))
     skeletons.check_parents(names, tuple(parents), "kinematic_tree")

@@ -343,7 +343,9 @@ def test_plot_3d_motion_knows_a_presets_tree_from_any_chains_that_make_it(tmp_pa
                   [9, 14, 17, 19, 21, 23]]
     assert _rig(humanact12, 24) is skeletons.PRESETS["smpl"]
     assert _rig(skeletons.T2M_CHAINS[::-1], 22) is skeletons.PRESETS["t2m"]
+    assert _rig(skeletons.T2M_CHAINS, 24) is skeletons.PRESETS["smpl"]  # MDM's humanact12 call: hands undrawn
     assert _rig([[0, 1, 2, 3]], 4).names == ("joint0", "joint1", "joint2", "joint3")
+    assert _rig([[0, 2, 5, 8]], 22).names[0] == "joint0"  # a few bones of one: too little to tell by
     # drawn so: one side in the orange's cooler tint (a lone orange has no bright pixel bluer than red)
     smpl = np.concatenate([t2m_walk(4), t2m_walk(4)[:, 20:22] + np.float32([0.0, 0.0, 0.08])], axis=1)
     bvhrender.plot_3d_motion(str(tmp_path / "a2m.mp4"), humanact12, -smpl, "", dataset="humanact12",
