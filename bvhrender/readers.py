@@ -101,7 +101,7 @@ def motions(data: Any, read: ReadOptions, where: str) -> JointClip | Samples:
 
 def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarray:
     """What of a NumPy file's content is its motion: a dict of samples (MDM's), or one array (a
-    batch of one sample: that sample)."""
+    batch of one sample: that sample; of one-frame samples: one motion, an axis of one person)."""
     if isinstance(data, Mapping):
         if "motion" in data and read.key is None:
             return data
@@ -109,6 +109,8 @@ def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarr
     elif read.key is not None:
         raise OptionError("key", f"{where} is a single array, not an .npz archive or dict: drop --key")
     array = _numeric(data, where)
+    if _layout(array.shape) == "batch" and len(array) > 1 and array.shape[1] == 1:
+        return array[:, 0]  # (F, 1, J, 3): a pose estimator's one person, not F samples of a frame each
     return array[0] if _layout(array.shape) == "batch" and len(array) == 1 else array
 
 

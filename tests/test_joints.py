@@ -512,8 +512,13 @@ def test_a_batch_of_joint_arrays_is_its_samples(tmp_path):
     batch = bvhrender.load(tmp_path / "batch.npy")
     assert isinstance(batch, bvhrender.Samples) and len(batch) == 3 and batch[1].name == "batch_01"
     np.testing.assert_array_equal(batch[1].world_positions(), walk[::-1].astype(np.float64))
+    np.save(tmp_path / "person.npy", walk[:, None])  # (F, 1, J, 3): a pose estimator's one person
+    person = bvhrender.load(tmp_path / "person.npy")
+    assert isinstance(person, bvhrender.JointClip) and len(person) == 12
+    np.testing.assert_array_equal(person.world_positions(), walk.astype(np.float64))
     read = bvhrender.ReadOptions()
-    assert [readers.count_samples(tmp_path / n, read) for n in ("pred_xyz.npy", "batch.npy")] == [None, 3]
+    assert [readers.count_samples(tmp_path / n, read) for n in ("pred_xyz.npy", "batch.npy", "person.npy")] == [
+        None, 3, None]
     mdm = bvhrender.load(tmp_path / "batch.npy", sample=1)
     np.save(tmp_path / "mdm.npy", np.stack([walk, walk[::-1]]).transpose(0, 2, 3, 1))
     np.testing.assert_array_equal(bvhrender.load(tmp_path / "mdm.npy")[1].world_positions(), mdm.world_positions())
