@@ -15,7 +15,8 @@ from .font import ADVANCE, LINE_HEIGHT, text_mask
 from .frame import Label
 from .timeline import Timeline
 
-TEXT_COLOR = (0.93, 0.93, 0.93)
+TEXT_COLOR = (0.93, 0.93, 0.93)  # on a dark background, with a drop shadow
+DARK_TEXT = (0.12, 0.12, 0.14)  # on a light one (a shadow would only thicken it)
 MAX_CAPTION_LINES = 4  # a longer prompt ends in "..." on the last line
 
 
@@ -94,13 +95,16 @@ class Labels:
     or None) per tile; ``overlay``: all clips in one tile, a line per name in the clip's colour
     (and each tile its view's name above them); ``stamped``: add the stamp; ``title``: a caption
     across the top of the frame, or one per frame of the first clip's capture (the labels below
-    sit under the tallest).
+    sit under the tallest). ``background``: text is light on a dark one, dark on a light one.
     """
 
     def __init__(self, names: list[str], colors: list, clocks: list[Timeline], tiles: list,
                  width: int, height: int, *, overlay: bool, stamped: bool, length: int,
-                 captions: list[str | None] | None = None, title: str | tuple[str, ...] | None = None):
+                 captions: list[str | None] | None = None, title: str | tuple[str, ...] | None = None,
+                 background: tuple[float, float, float] = (0.0, 0.0, 0.0)):
         sc = self.scale = label_scale(height)
+        light = float(np.dot(background, (0.299, 0.587, 0.114))) >= 0.5
+        self._ink, self._shadow = (DARK_TEXT, 0) if light else (TEXT_COLOR, sc)
         self._fixed: dict[int, Label] = {}  # each fixed part's Label, one object for every frame
         margin = 6 * sc
         captions = captions or [None] * len(names)
@@ -121,7 +125,7 @@ class Labels:
                                         None, room, col))
             if stamped:
                 self.parts.append(_Part(vp[0] + margin, top + len(names) * LINE_HEIGHT * sc, None, clocks[0], room,
-                                        TEXT_COLOR))
+                                        self._ink))
             return
         named = len(tiles) > 1 or stamped
         labelled = ([names[group[0]] for _, group, _ in tiles], [view for _, _, view in tiles],
@@ -140,7 +144,7 @@ class Labels:
             for text, at in lines if named else ():
                 if text or at:  # a tile too narrow for any of its name shows none
                     self.parts.append(_Part(vp[0] + margin, y, text_mask(text, sc) if text else None, at, room,
-                                            TEXT_COLOR))
+                                            self._ink))
                     y += LINE_HEIGHT * sc
             titled = bool(self._hidden) and len(tiles) == 1  # one tile: the title is its caption
             caption = captions[i] if not titled else None
@@ -169,7 +173,7 @@ class Labels:
         sc = self.scale
         lines = text.split("\n")
         for i, line in enumerate(lines):
-            self.parts.append(_Part(x, y + i * LINE_HEIGHT * sc, text_mask(line, sc), None, room, TEXT_COLOR))
+            self.parts.append(_Part(x, y + i * LINE_HEIGHT * sc, text_mask(line, sc), None, room, self._ink))
         return y + (len(lines) * LINE_HEIGHT - 1) * sc
 
     def at(self, k: int) -> tuple[Label, ...]:
@@ -183,13 +187,14 @@ class Labels:
             mask = part.mask
             if part.clock is None:
                 if i not in self._fixed:
-                    self._fixed[i] = Label(mask[:, : max(part.room, 0)], part.x, part.y, part.color, sc, fixed=True)
+                    self._fixed[i] = Label(mask[:, : max(part.room, 0)], part.x, part.y, part.color, self._shadow,
+                                          fixed=True)
                 out.append(self._fixed[i])
                 continue
             text = text_mask(stamp(part.clock, k), sc)
             if mask is not None:  # one blank font column between, as in one string
                 text = np.concatenate([mask, np.zeros((mask.shape[0], sc), np.float32), text], axis=1)
-            out.append(Label(text[:, : max(part.room, 0)], part.x, part.y, part.color, sc))
+            out.append(Label(text[:, : max(part.room, 0)], part.x, part.y, part.color, self._shadow))
         return tuple(out)
 
     def _hidden_at(self, k: int) -> frozenset[int]:

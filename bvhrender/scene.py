@@ -134,7 +134,8 @@ class Scene:
         self._labels = Labels([c.name for c in self.clips], self.colors, self.timelines,
                               [(v.viewport, v.clips, v.angle if o.views else None) for v in self.views],
                               o.width, o.height, overlay=self.overlay, stamped=o.label, length=self.length,
-                              captions=[c.caption for c in self.clips], title=o.title)
+                              captions=[c.caption for c in self.clips], title=o.title,
+                              background=parse_color(o.background))
 
     def _clock(self, max_fps: float | None) -> None:
         """Every clip's timeline on one output rate: asked for, else the first clip's, within

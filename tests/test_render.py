@@ -236,6 +236,20 @@ def test_label_changes_only_the_corner(walk, renderer):
     assert diff[:20].any() and not diff[30:].any()
 
 
+@pytest.mark.parametrize("background, dark_text", [("#202328", False), ("white", True), ("#d8d8d0", True)])
+def test_labels_are_dark_on_a_light_background_and_light_on_a_dark_one(walk, renderer, background, dark_text):
+    """On --bg white the light text with its dark shadow read faintly: there it is dark, with no
+    shadow to thicken it, and the frame shows it."""
+    from bvhrender.labels import DARK_TEXT, TEXT_COLOR
+
+    frame = bvhrender.prepare(walk, SMALL, label=True, title="a title", background=background).frame(5)
+    assert {(lab.color, lab.shadow) for lab in frame.labels} == ({(DARK_TEXT, 0)} if dark_text else {(TEXT_COLOR, 1)})
+    options = dict(indices=[5], renderer=renderer, background=background)
+    plain = next(bvhrender.frames(walk, SMALL, **options)).astype(int)
+    text = next(bvhrender.frames(walk, SMALL, label=True, **options)).astype(int)
+    assert (np.abs(plain - text).max(axis=2)[:20] > 100).sum() > 30
+
+
 @pytest.mark.parametrize("output, options, error", [
     ("out.avi", {}, OutputError),
     ("missing/out.mp4", {}, OutputError),
