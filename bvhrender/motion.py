@@ -34,6 +34,8 @@ class Motion:
     (``blend``), what the rest pose is and how a copy with other frames is made (``_derive``).
     """
 
+    doubt: str | None = None  # what looks wrong with the file's numbers (a JointClip's), said to the user
+
     def __init__(self, skeleton: Skeleton, frames: np.ndarray, frame_time: float, source: str, *, width: int,
                  caption: str | None = None, part: str | None = None):
         frames = np.ascontiguousarray(frames, dtype=np.float64)

@@ -114,7 +114,7 @@ class Scene:
         self._turns = [self._turn(c) for c in self.clips]
         self._origin = np.zeros(3)
         self.notes: list[str] = []  # what was decided for the user, for the summary line
-        self.notes += [f"{_where(c)}: {c.doubt}" for c in self.clips if getattr(c, "doubt", None)]  # (JointClip's)
+        self.notes += [f"{_where(c)}: {c.doubt}" for c in self.clips if c.doubt]
         self._rescale()
         boxes, roots, first, lowest = zip(*(self._survey(i) for i in range(len(self.clips))))
         sizes = [figure.figure_size(np.median(b[:, 1] - b[:, 0], axis=0)) for b in boxes]
