@@ -109,9 +109,11 @@ def _motion_data(data: Any, read: ReadOptions, where: str) -> Mapping | np.ndarr
     elif read.key is not None:
         raise OptionError("key", f"{where} is a single array, not an .npz archive or dict: drop --key")
     array = _numeric(data, where)
-    if _layout(array.shape) == "batch" and len(array) > 1 and array.shape[1] == 1:
-        return array[:, 0]  # (F, 1, J, 3): a pose estimator's one person, not F samples of a frame each
-    return array[0] if _layout(array.shape) == "batch" and len(array) == 1 else array
+    if _layout(array.shape) != "batch":
+        return array
+    if len(array) == 1:
+        return array[0]
+    return array[:, 0] if array.shape[1] == 1 else array  # (F, 1, J, 3): one person, not F one-frame samples
 
 
 def count_samples(path: str | os.PathLike, read: ReadOptions) -> int | None:

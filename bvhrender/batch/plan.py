@@ -157,8 +157,18 @@ def _captures(in_dir: str | os.PathLike, out_dir: str | os.PathLike, pattern: st
     motions, and ``--glob '**/*.npy'`` would pick them)."""
     found = dataset.discover(in_dir, pattern)
     nested = files.inside(out_dir, in_dir) and os.path.realpath(out_dir) != os.path.realpath(in_dir)
-    return [rel for rel in found if not (nested and files.inside(Path(in_dir, rel), out_dir))
-            and not any(files.same_file(Path(in_dir, rel), path) for path in aside)]
+    kept = [rel for rel in found if not (nested and files.inside(Path(in_dir, rel), out_dir))]
+    taken = {_identity(path) for path in aside} - {None}  # (a preset's name is no file)
+    return [rel for rel in kept if _identity(Path(in_dir, rel)) not in taken] if taken else kept
+
+
+def _identity(path: str | os.PathLike) -> tuple[int, int] | None:
+    """What names one file whatever the path (links, case-folding file systems); None for none."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_dev, st.st_ino
 
 
 def _size(path: str) -> int:
