@@ -178,11 +178,13 @@ def test_a_bad_overlay_value_is_a_usage_error_before_any_work(tmp_path, flags, f
     assert list(out.parent.iterdir()) == []
 
 
-def test_a_trail_length_that_is_no_time_says_all_is_one_too():
+def test_a_trail_length_that_is_no_time_says_all_is_one_too(tmp_path):
     for value in ("soon", " x "):  # the command line and the API say the same
         with pytest.raises(OptionError, match=r"is neither a frame number, seconds nor 'all' \(e.g. 30, 1s or all\)$"):
             bvhrender.prepare(WALK, width=96, height=72, trail=["root"], trail_length=value)
-    assert "nor 'all'" in run_bvhrender(WALK, "-o", "x.mp4", "--trail-length", "soon").stderr
+    out = tmp_path / "x.mp4"
+    assert_one_line_error(run_bvhrender(WALK, "-o", out, "--trail-length", "soon"), "nor 'all'", status=2)
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("flags,fragment", FILE_ERRORS, ids=lambda v: " ".join(v) if isinstance(v, list) else None)
