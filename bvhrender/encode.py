@@ -22,6 +22,7 @@ on the GPU), or RGB(A); ffmpeg converts RGB with the same matrix.
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import queue
 import re
@@ -44,6 +45,10 @@ INPUT_FORMATS = {"mp4": ("yuv420p", "rgb24", "rgba"), "gif": ("rgb24", "rgba"), 
 GIF_MAX_FPS = 50.0  # browsers play GIF delays under 2 centiseconds as 10: a faster clip would crawl
 
 _QUEUE_FRAMES = 3  # frames in flight between the caller and the writer thread
+# ffmpeg's stdin pipe, grown from Linux's 64 KiB to a 640x480 RGBA frame and more (1 MiB is what
+# an unprivileged process may ask by default): each 64 KiB of a frame waited for costs both
+# processes a wake-up (measured at 640x480, follow camera: ~0.3 ms of this process's CPU a frame)
+_PIPE_BYTES = 1 << 20
 _STDERR_KEEP = 4096  # bytes kept of the start of ffmpeg's stderr, where the cause is
 _LOG_PREFIX = re.compile(r"^(\[[^\]]* @ 0x[0-9a-f]+\] *)+")  # "[libx264 @ 0x55d...] "
 _PATTERN = re.compile(r"%(0?)(\d*)d")
@@ -169,6 +174,14 @@ def _frame_rate(fps: float) -> str:
     return str(Fraction(fps).limit_denominator(1001))
 
 
+def _widen(pipe) -> None:
+    """Grow ``pipe`` to ``_PIPE_BYTES`` where the system has the call and allows the size."""
+    grow = getattr(fcntl, "F_SETPIPE_SZ", None)  # Linux only
+    if grow is not None:
+        with contextlib.suppress(OSError):  # over /proc/sys/fs/pipe-max-size: keep what it has
+            fcntl.fcntl(pipe.fileno(), grow, _PIPE_BYTES)
+
+
 class Sink:
     """Takes frames with ``write`` and produces the output file(s) on ``close``.
 
@@ -220,6 +233,7 @@ class Sink:
             )
         except OSError as e:
             raise OutputError(f"cannot start ffmpeg ({args[0]}): {e.strerror}") from None
+        _widen(self._proc.stdin)
         self._queue: queue.Queue[bytes | None] = queue.Queue(maxsize=_QUEUE_FRAMES)
         self._staging.callback(self._stop_ffmpeg)
         self._writer = threading.Thread(target=self._feed, name="bvhrender-encode", daemon=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import time
 
@@ -231,6 +232,19 @@ def test_single_png_takes_one_frame(tmp_path):
             sink.write(frame)
             sink.write(frame)
     assert listing(tmp_path) == ["still.png"]
+
+
+@pytest.mark.skipif(not hasattr(fcntl, "F_GETPIPE_SZ"), reason="pipe sizes are Linux's")
+def test_ffmpegs_pipe_holds_a_whole_frame(tmp_path):
+    """The pipe to ffmpeg is grown past Linux's 64 KiB to 1 MiB where the system allows it, so
+    a 640x480 RGBA frame goes in one write instead of waking ffmpeg a dozen times."""
+    with open("/proc/sys/fs/pipe-max-size") as f:
+        allowed = int(f.read())
+    with open_sink(tmp_path / "a.mp4", W, H, 30) as sink:
+        size = fcntl.fcntl(sink._proc.stdin.fileno(), fcntl.F_GETPIPE_SZ)
+        sink.write(rgb_to_yuv420p(solid((10, 20, 30))))
+    assert size >= (1 << 20 if allowed >= 1 << 20 else 1 << 16)
+    assert len(decode(tmp_path / "a.mp4")[1]) == 1
 
 
 def test_write_copies_the_callers_buffer(tmp_path):
