@@ -202,12 +202,10 @@ def _encode(scene: Scene, order: list[int] | None, target: Output, r: Renderer, 
     track ``options.audio`` (``track_seconds`` long, where known) on the capture's clock; a
     warning when that track falls wholly outside the video."""
     total = scene.length if order is None else len(order)
-    # yuv420p made on the GPU is the cheapest to pipe when little changes a frame (a still
-    # camera, or a floor without grid lines, converts only the figure's rectangle); under a
-    # moving grid, the whole floor changes, and ffmpeg's SIMD conversion of the RGBA readback is
-    # cheaper than llvmpipe's
-    scrolls = any(not v.rig.still and v.stage.grid for v in scene.views)
-    fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok and not scrolls else "rgba"
+    # yuv420p made on the GPU is the cheapest to pipe: a still camera converts only the figure's
+    # rectangle, and even a whole frame (a moving grid) costs llvmpipe less than ffmpeg's own
+    # conversion of the RGBA readback (at 640x480 0.6 against 1.1 ms of CPU), in a third of the bytes
+    fmt = "yuv420p" if target.kind == "mp4" and r.yuv_ok else "rgba"
     sound = None if options.audio is None else audio.Track.placed(
         options.audio, scene.timelines[0].capture_time(0)[1],
         options.audio_offset.seconds(scene.clips[0].frame_time), float(total / frame_rate(scene.fps)))

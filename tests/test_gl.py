@@ -36,6 +36,18 @@ def test_gpu_yuv_matches_the_reference_conversion_frame_after_frame(camera, layo
             assert np.abs(got - yuv.from_rgb(renderer.rgba())).max() <= 1, (path.name, frame.index)
 
 
+@pytest.mark.parametrize("width, height", [(100, 74), (52, 38)])
+def test_gpu_yuv_takes_widths_of_four_modulo_eight(width, height, renderer):
+    """The conversion works in 4x2 blocks, so a width of 4 modulo 8 is converted on the GPU too
+    (half blocks of chroma texels at the right edge are where it would go wrong)."""
+    scene = bvhrender.prepare(WALK, width=width, height=height, camera="follow", end=20)
+    for frame in scene.frames():
+        renderer.draw(frame)
+        assert renderer.yuv_ok
+        got = renderer.yuv420p().astype(int)
+        assert np.abs(got - yuv.from_rgb(renderer.rgba())).max() <= 1, frame.index
+
+
 @pytest.mark.parametrize("path, camera", [(WALK, "fit"), (ZOMBIE, "fit"), (WALK, "follow")])
 def test_everything_drawn_lies_in_the_footprint(path, camera, renderer):
     """The footprint (the rectangle restored and converted each frame) holds every pixel the

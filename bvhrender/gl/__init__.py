@@ -11,7 +11,7 @@ where the last frame drew and this one will, the shadows, the figure, then the l
 
 What a CPU rasteriser (Mesa's llvmpipe) charges, which shaped this package:
 - both sides of a branch, for every pixel: a shader that would branch on what a draw or a
-  region decides is built twice instead (the yuv planes, the textured body);
+  region decides is built twice instead (the textured body);
 - a whole-frame copy is a memory copy, a scissored one ~10 ns a pixel; a clear costs when it
   is rasterised (~0.25 ms for a 640x480 depth buffer; of depth alone, half one of colour and
   depth), so the cached background carries a far-plane depth its whole-frame copy brings along;
@@ -104,10 +104,7 @@ class Renderer:
                                       f"{self.max_samples}")
         self._free_targets()
         ctx, size = self.ctx, (width, height)
-        import moderngl
-
         self._color = ctx.texture(size, 4)
-        self._color.filter = (moderngl.LINEAR, moderngl.LINEAR)  # the yuv pass averages 2x2 blocks
         self._depth = ctx.depth_renderbuffer(size)
         self._fbo = ctx.framebuffer([self._color], self._depth)
         self._targets = [self._fbo, self._color, self._depth]
@@ -131,7 +128,7 @@ class Renderer:
 
     @property
     def yuv_ok(self) -> bool:
-        """Whether ``yuv420p`` works at this size (a width divisible by 8, an even height)."""
+        """Whether ``yuv420p`` works at this size (a width divisible by 4, an even height)."""
         return yuv_possible(self.width, self.height)
 
     def _free_targets(self) -> None:

@@ -123,8 +123,7 @@ class Passes:
             "label": self._program("label.vert.glsl", "label.frag.glsl"),
             "shadow": self._program("shadow.vert.glsl", "shadow.frag.glsl"),
             "impostor": self._program("impostor.vert.glsl", "impostor.frag.glsl"),
-            "yuv_luma": self._program("yuv.vert.glsl", "yuv_luma.frag.glsl", _YUV),
-            "yuv_chroma": self._program("yuv.vert.glsl", "yuv_chroma.frag.glsl", _YUV),
+            "yuv": self._program("yuv.vert.glsl", "yuv.frag.glsl", _YUV),
         }
         self.full = {k: ctx.vertex_array(self.programs[k], []) for k in ("ground", "grid", "restore", "label")}
         self.bodies: BodyPass | None = None  # compiled on the first body drawn

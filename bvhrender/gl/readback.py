@@ -1,11 +1,13 @@
 """Reading a frame back: RGBA into a reused buffer, or yuv420p made on the GPU.
 
-The yuv420p conversion (the layout and matrix of ``yuv.py``) is two more draws into a texture
-whose memory is exactly the encoder's frame, four bytes to a texel: W/4 texels wide and 3H/2
-tall, the Y rows first, then the U plane and the V plane, two chroma rows to a texel row. It
-converts only the pixels that changed since the last read and reads back bands of whole rows,
-which is what an MP4 sink wants and the cheapest thing to pipe. The projection flips Y, so row 0
-of every read is the top of the picture and no image is flipped in NumPy.
+The yuv420p conversion (the layout and matrix of ``yuv.py``) is one more draw, a fragment per
+4x2 block of pixels, into four targets of W/4 by H/2 texels: the Y plane's even rows and its
+odd rows, four bytes to a texel, and the U and the V plane, two bytes to a texel, so that their
+memory is exactly the plane. It converts only the pixels that changed since the last read and
+reads back bands of whole rows, which is what an MP4 sink wants and the cheapest thing to pipe;
+the even and odd rows are read into a buffer of their own and interleaved by NumPy (a memory
+copy). The projection flips Y, so row 0 of every read is the top of the picture and no image
+is flipped in NumPy.
 """
 
 from __future__ import annotations
@@ -18,8 +20,9 @@ from .passes import Passes
 
 
 def yuv_possible(width: int, height: int) -> bool:
-    """Whether the GPU conversion takes this size: a width divisible by 8, an even height."""
-    return width % 8 == 0 and height % 2 == 0
+    """Whether the GPU conversion takes this size: whole 4x2 blocks (a width divisible by 4, an
+    even height)."""
+    return width % 4 == 0 and height % 2 == 0
 
 
 class Readback:
@@ -31,16 +34,17 @@ class Readback:
         self.width, self.height = width, height
         self.yuv_ok = yuv_possible(width, height)
         self._rgba = np.empty((height, width, 4), np.uint8)
-        self._quads = ctx.buffer(reserve=5 * 6 * 8, dynamic=True)  # per rectangle a Y quad, four of chroma
-        self._luma, self._chroma = (ctx.vertex_array(passes.programs[name], [(self._quads, "2f", "in_pos")])
-                                    for name in ("yuv_luma", "yuv_chroma"))
-        self._tex = ctx.texture((max(1, width // 4), height * 3 // 2), 4)
-        self._fbo = ctx.framebuffer([self._tex])
-        self._yuv = np.zeros(self._tex.width * 4 * self._tex.height, np.uint8)
+        self._quads = ctx.buffer(reserve=4 * 6 * 8, dynamic=True)  # a quad per rectangle
+        self._vao = ctx.vertex_array(passes.programs["yuv"], [(self._quads, "2f", "in_pos")])
+        size = (max(1, width // 4), max(1, height // 2))
+        self._planes = [ctx.texture(size, 4), ctx.texture(size, 4), ctx.texture(size, 2), ctx.texture(size, 2)]
+        self._fbo = ctx.framebuffer(self._planes)
+        self._yuv = np.zeros(width * height * 3 // 2, np.uint8)
+        self._rows = np.zeros((2, height // 2, width), np.uint8)  # the even and the odd Y rows
         self._stale: list[Rect] = [(0, 0, width, height)]  # pixels whose yuv bytes are out of date
 
     def release(self) -> None:
-        for obj in (self._fbo, self._tex, self._luma, self._chroma, self._quads):
+        for obj in (self._fbo, *self._planes, self._vao, self._quads):
             obj.release()
 
     def changed(self, rects: list[Rect | None]) -> None:
@@ -53,61 +57,47 @@ class Readback:
 
     def yuv420p(self) -> np.ndarray:
         """The frame as yuv420p bytes (``yuv.py``), in a buffer reused by the next call. Needs
-        ``yuv_ok``: a width divisible by 8 and an even height."""
+        ``yuv_ok``: a width divisible by 4 and an even height."""
         if not self.yuv_ok:
-            raise RenderError("GPU yuv420p needs a width divisible by 8 and an even height, "
+            raise RenderError("GPU yuv420p needs a width divisible by 4 and an even height, "
                               f"not {self.width}x{self.height}")
         if not self._stale:
             return self._yuv
         w, h = self.width, self.height
-        rects, self._stale = _merged([self._aligned(r) for r in self._stale]), []
-        # Per rectangle: its Y texels, then its chroma in the U and the V band, both half-rows
-        # of each (see _bands); all the Y quads first, then all the chroma ones.
-        half = w // 8
-        luma, chroma = [], []
-        for x0, y0, x1, y1 in rects:
-            luma.append((x0 // 4, y0, x1 // 4, y1))
-            for top, bottom in self._bands(y0, y1)[1:]:
-                chroma += [(x0 // 8, top, x1 // 8, bottom), (half + x0 // 8, top, half + x1 // 8, bottom)]
-        verts = np.array([[(a, b), (c, b), (a, d), (a, d), (c, b), (c, d)] for a, b, c, d in luma + chroma],
-                         np.float32)
+        rects, self._stale = _merged([_aligned(r, w, h) for r in self._stale]), []
+        blocks = [(x0 // 4, y0 // 2, x1 // 4, y1 // 2) for x0, y0, x1, y1 in rects]
+        verts = np.array([[(a, b), (c, b), (a, d), (a, d), (c, b), (c, d)] for a, b, c, d in blocks], np.float32)
         if verts.nbytes > self._quads.size:
             self._quads.orphan(2 * verts.nbytes)
         self._quads.write(verts.tobytes())
         ctx = self.ctx
         ctx.enable_only(0)
         self._fbo.use()
-        ctx.viewport = (0, 0) + self._tex.size
+        ctx.viewport = (0, 0) + self._planes[0].size
         ctx.scissor = None  # (moderngl keeps viewport and scissor per framebuffer)
         self.color.use(0)
-        for vao, first, count in ((self._luma, 0, 6 * len(luma)), (self._chroma, 6 * len(luma), 6 * len(chroma))):
-            p = vao.program
-            p["u_frame"] = 0
-            if "u_size" in p:
-                p["u_size"] = (w, h)
-            p["u_target"] = tuple(float(v) for v in self._tex.size)
-            vao.render(self.gl.TRIANGLES, vertices=count, first=first)
-        # Read back whole rows: those of every rectangle (a memory copy: reading rows between
-        # the rectangles costs less than a read each).
-        rows = self._bands(min(r[1] for r in rects), max(r[3] for r in rects))
-        if rows[2][0] <= rows[1][1]:  # the U and V bands touch: one read
-            rows[1:] = [(rows[1][0], rows[2][1])]
-        for top, bottom in rows:
-            self._fbo.read_into(self._yuv, viewport=(0, top, w // 4, bottom - top), components=4,
-                                alignment=1, write_offset=top * w)
+        p = self._vao.program
+        p["u_frame"] = 0
+        p["u_target"] = tuple(float(v) for v in self._planes[0].size)
+        self._vao.render(self.gl.TRIANGLES, vertices=6 * len(blocks))
+        # Whole rows of every rectangle, of each plane (a memory copy: reading the rows between
+        # the rectangles costs less than a read each)
+        top, bottom = min(b[1] for b in blocks), max(b[3] for b in blocks)
+        band = (0, top, w // 4, bottom - top)
+        for parity in (0, 1):
+            self._fbo.read_into(self._rows[parity], viewport=band, components=4, attachment=parity, alignment=1,
+                                write_offset=top * w)
+        self._yuv[:w * h].reshape(h // 2, 2, w)[top:bottom] = self._rows[:, top:bottom].transpose(1, 0, 2)
+        for plane in (0, 1):
+            self._fbo.read_into(self._yuv, viewport=band, components=2, attachment=2 + plane, alignment=1,
+                                write_offset=w * h + plane * (w * h // 4) + top * (w // 2))
         return self._yuv
 
-    def _aligned(self, rect: Rect) -> Rect:
-        """``rect`` grown to whole chroma texels: columns in eights, rows in pairs."""
-        x0, y0, x1, y1 = rect
-        return x0 // 8 * 8, y0 // 2 * 2, min(self.width, -(-x1 // 8) * 8), min(self.height, -(-y1 // 2) * 2)
 
-    def _bands(self, y0: int, y1: int) -> list[tuple[int, int]]:
-        """The texel rows holding frame rows y0..y1 (even): of the Y plane, then of U and of V
-        (chroma row r of U at h + r // 2, of V at h + (h / 2 + r) // 2)."""
-        h = self.height
-        r0, r1 = y0 // 2, y1 // 2
-        return [(y0, y1), (h + r0 // 2, h + (r1 + 1) // 2), (h + (h // 2 + r0) // 2, h + (h // 2 + r1 + 1) // 2)]
+def _aligned(rect: Rect, width: int, height: int) -> Rect:
+    """``rect`` grown to whole 4x2 blocks (a texel of every plane)."""
+    x0, y0, x1, y1 = rect
+    return x0 // 4 * 4, y0 // 2 * 2, min(width, -(-x1 // 4) * 4), min(height, -(-y1 // 2) * 2)
 
 
 def _merged(rects: list[Rect]) -> list[Rect]:
