@@ -8,7 +8,7 @@ import pytest
 import bvhrender
 from bvhrender import gl, yuv
 from bvhrender.errors import OptionError, RenderError
-from bvhrender.gl import platform
+from bvhrender.gl import background, platform
 from bvhrender.gl.background import footprints
 from bvhrender.options import RenderOptions
 
@@ -34,6 +34,22 @@ def test_gpu_yuv_matches_the_reference_conversion_frame_after_frame(camera, layo
             renderer.draw(frame)
             got = renderer.yuv420p().astype(int)
             assert np.abs(got - yuv.from_rgb(renderer.rgba())).max() <= 1, (path.name, frame.index)
+
+
+@pytest.mark.parametrize("bg", ["#16181d", "#e8e8e8"])
+def test_grid_lines_change_no_pixel_past_their_reach(walk, renderer, monkeypatch, bg):
+    """The grid is drawn only over the rows up to GRID_REACH fog radii, where its lines have
+    faded to nothing: drawn over all rows, under a moving camera, every frame is the same."""
+    scene = bvhrender.prepare(walk, width=480, height=360, camera="follow", background=bg, end=12)
+    shown = []
+    for frame in scene.frames():
+        renderer.draw(frame)
+        shown.append(renderer.rgb())
+    monkeypatch.setattr(background, "GRID_REACH", 50.0)
+    with gl.Renderer(480, 360) as everywhere:
+        for frame, seen in zip(scene.frames(), shown):
+            everywhere.draw(frame)
+            np.testing.assert_array_equal(everywhere.rgb(), seen)
 
 
 @pytest.mark.parametrize("width, height", [(100, 74), (52, 38)])

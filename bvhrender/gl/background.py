@@ -31,7 +31,10 @@ from .passes import Passes, box, floor_axes
 # A restore larger than this share of the frame copies the whole frame: on llvmpipe a scissored
 # copy or clear costs ~10 ns a pixel, an unscissored one about what 4% of the frame scissored does.
 _WHOLE = 0.04
-FLOOR_REACH = 2.5  # fog radii from the centre to where the floor has faded into the sky (exp(-6.25))
+# Fog radii from the centre past which grid lines change no pixel: a line adds at most 0.85 of the
+# 0.125 step from floor to line colour (grid.frag.glsl, floor_colours) times the fog, exp(-r^2),
+# under half a level of 255 beyond r = 2.0; 2.1 leaves room for the 8-bit alpha's rounding.
+GRID_REACH = 2.1
 
 
 def union(a: Rect | None, b: Rect | None) -> Rect | None:
@@ -278,7 +281,8 @@ class Background:
         self.ctx.scissor = None
 
     def _floor_rows(self, t: Tile) -> Rect | None:
-        """The tile's rows below the top of its grid (the fogged disk's far edge)."""
+        """The tile's rows below the top of its grid (the far edge of the fogged disk the lines
+        fade out in)."""
         x, y, tw, th = t.viewport
         cam, stage = t.camera, t.stage
         if float(np.dot(cam.eye, stage.up)) <= stage.ground:
@@ -286,7 +290,7 @@ class Background:
         axis_u, axis_v = floor_axes(stage.up)
         angle = np.linspace(0, 2 * np.pi, 64, endpoint=False)
         circle = np.outer(np.cos(angle), axis_u) + np.outer(np.sin(angle), axis_v)
-        ring = np.asarray(t.centre) + FLOOR_REACH * t.fade * circle
+        ring = np.asarray(t.centre) + GRID_REACH * t.fade * circle
         px = cam.project(ring, tw, th)
         ahead = px[:, 2] > 0
         top = float(px[ahead, 1].min()) - 3 if ahead.any() else 0.0  # the far edge is ahead
