@@ -4,7 +4,8 @@ repository, so that switching to bvhrender is one changed import.
 ``plot_3d_motion`` takes the arguments of the matplotlib function of that name in the
 HumanML3D, MDM and T2M-GPT code bases (and their forks) and writes the same kind of video: the
 figure followed by the camera over a floor, the title above it, ground-truth frames in a second
-colour. It needs neither matplotlib nor a system ffmpeg.
+colour. It needs neither matplotlib nor a system ffmpeg. ``plot_3d_motion_mld`` takes the other
+argument order research code copies, MLD's and MotionLCM's.
 """
 
 from __future__ import annotations
@@ -89,3 +90,18 @@ def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequen
         options.setdefault("highlight_frames", ",".join(f"{f}:{f + 1}" for f in frames))
         options.setdefault("highlight_color", GROUND_TRUTH)
     return render(clip, save_path, base.replace(**options))
+
+
+def plot_3d_motion_mld(save_path: str | os.PathLike, joints: Any, title: str | Sequence[str],
+                       figsize: tuple[float, float] = (3, 3), fps: float = 120, radius: float = 3,
+                       kinematic_tree: Sequence[Sequence[int]] = skeletons.T2M_CHAINS, hint: Any = None,
+                       **options: Any) -> RenderStats:
+    """``plot_3d_motion`` called as MLD's and MotionLCM's copy is: the joints and title first,
+    the chains (t2m's unless given) by keyword, the motion scaled by 1.3 before ``radius``
+    applies, as HumanML3D's (``dataset="humanml"``). MotionLCM's control ``hint`` is not drawn:
+    given one, this is an ``OptionError`` rather than a video without it."""
+    if hint is not None:
+        raise OptionError("hint", "control hints are not drawn; leave hint out, or render the targets from a "
+                                  ".npy of their points with targets=")
+    return plot_3d_motion(save_path, kinematic_tree, joints, title, dataset="humanml", figsize=figsize, fps=fps,
+                          radius=radius, **options)

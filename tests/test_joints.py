@@ -333,6 +333,25 @@ def test_plot_3d_motion_is_a_drop_in(tmp_path):
     assert (tmp_path / "arm.gif").stat().st_size > 0
 
 
+def test_plot_3d_motion_takes_mld_and_motionlcms_argument_order(tmp_path):
+    """MLD and MotionLCM call (save_path, joints, title, figsize, fps, radius, kinematic_tree=):
+    the same video as the MDM order with dataset="humanml"; a control hint is refused, not
+    dropped, and nothing is written."""
+    from bvhrender.compat import plot_3d_motion_mld
+    from bvhrender.skeletons import T2M_CHAINS
+
+    walk, size = t2m_walk(8), dict(figsize=(1.6, 1.2), fps=20)
+    stats = plot_3d_motion_mld(str(tmp_path / "mld.mp4"), walk, "a person walks", (1.6, 1.2), 20, 3)
+    bvhrender.plot_3d_motion(str(tmp_path / "mdm.mp4"), T2M_CHAINS, walk, "a person walks", dataset="humanml", **size)
+    assert stats.frames == 8
+    np.testing.assert_array_equal(np.stack(decode(tmp_path / "mld.mp4")[1]), np.stack(decode(tmp_path / "mdm.mp4")[1]))
+    plot_3d_motion_mld(str(tmp_path / "arm.mp4"), walk[:, [0, 3, 6, 9]], "arm", kinematic_tree=[[0, 1, 2, 3]], **size)
+    assert (tmp_path / "arm.mp4").stat().st_size > 0
+    with pytest.raises(OptionError, match="hint"):
+        plot_3d_motion_mld(str(tmp_path / "hint.mp4"), walk, "", hint=np.zeros_like(walk), **size)
+    assert not (tmp_path / "hint.mp4").exists()
+
+
 def test_plot_3d_motion_knows_a_presets_tree_from_any_chains_that_make_it(tmp_path):
     """action2motion's humanact12 chains (SMPL's 24 joints, hands included) and the t2m chains
     listed in another order are those presets: joint names, so sides are tinted apart; a tree
