@@ -36,11 +36,14 @@ class Stage:
 class BodyPose:
     """A skinned body in one frame: its mesh (``body.model.BodyMesh``, made once per skeleton),
     the bone transforms of a whole chunk of frames as dual quaternions (K, N, 8) float32 (one
-    array shared by the chunk's frames, so the renderer uploads it once) and this frame's row."""
+    array shared by the chunk's frames, so the renderer uploads it once) and this frame's row;
+    ``tints``, if any, the overlays' colours of the chunk's joints (K, N, 4) float32: RGB and an
+    alpha of 1 where a joint takes one (highlights, planted and skating feet), 0 where not."""
 
     mesh: Any
     bones: np.ndarray
     row: int
+    tints: np.ndarray | None = None
 
 
 @dataclass(frozen=True, eq=False)

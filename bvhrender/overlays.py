@@ -9,6 +9,9 @@ rows. Every overlay array has a fixed width per chunk; rows not shown on a frame
 which the renderer skips. A translucent row (alpha under 1) is a link of a chain, a trail or the
 line through targets: the impostor cuts its ends flat, so where two links meet each pixel blends
 once (round ends would overlap and show a bead at every join), and it casts no shadow.
+
+A body's figure rows are its shadow capsules, which draw nothing: ``tints`` turns the colours
+``add`` gave them into its joints' (``frame.BodyPose.tints``), so the mesh shows them too.
 """
 
 from __future__ import annotations
@@ -332,6 +335,36 @@ class Overlays:
             line[..., 11] = np.where(there[:, :-1] & there[:, 1:], TARGET_PATH_ALPHA, 0.0)
         rows[..., 8:11] = TARGET
         return rows
+
+
+def carriers(parents: np.ndarray, owners: np.ndarray) -> np.ndarray:
+    """For each joint, the one whose capsules colour it: itself where it owns one (``owners``,
+    each capsule's joint), else its nearest ancestor that does (fingers and toes folded into a
+    hand or foot), else itself (it never takes a tint)."""
+    owned = np.zeros(len(parents), bool)
+    owned[owners] = True
+    out = np.arange(len(parents))
+    for j in range(len(parents)):  # a parent comes before its children
+        p = parents[j]
+        if not owned[j] and p >= 0 and owned[out[p]]:
+            out[j] = out[p]
+    return out
+
+
+def tints(fig: figure.Figure, rows: np.ndarray, carrier: np.ndarray) -> np.ndarray | None:
+    """The joints' tints (C, N, 4) float32 of a body whose shadow capsules ``fig`` came out of
+    ``Overlays.add`` as the first rows of ``rows`` (C, M, ROW): each joint (through its
+    ``carriers``) takes the colour of a capsule of its own that the overlays changed, alpha 1;
+    None where they changed none, so the body is drawn as it is."""
+    colours = rows[:, : len(fig.static), 8:11]
+    changed = (colours != fig.static[None, :, 8:11]).any(axis=2)
+    if not changed.any():
+        return None
+    by_joint = np.zeros((len(rows), len(carrier), 4), np.float32)
+    frames, capsules = np.nonzero(changed)
+    by_joint[frames, fig.a[capsules], :3] = colours[frames, capsules]
+    by_joint[frames, fig.a[capsules], 3] = 1.0
+    return np.ascontiguousarray(by_joint[:, carrier])
 
 
 def visible(rows: np.ndarray) -> np.ndarray:

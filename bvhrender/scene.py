@@ -197,11 +197,6 @@ class Scene:
             from . import body  # on demand: its import is a few tens of ms of start-up
 
             texture = body.load_texture(o.texture) if o.texture else None
-            recoloured = [flag for flag, given in (("--highlight", o.highlight), ("--highlight-frames",
-                          o.highlight_frames), ("--contacts' foot colours", o.contacts)) if given]
-            if recoloured:  # the mesh keeps its own colours: say so rather than drop them unseen
-                self.notes.append(f"body: {', '.join(recoloured)} recolour the capsule styles only "
-                                  "(the body keeps its colours; trails, marks and targets are drawn)")
         for i, c in enumerate(self.clips):
             side = figure.sides(c.names, c.parents)
             side = np.zeros_like(side) if self.overlay else side
@@ -214,6 +209,9 @@ class Scene:
                 self.figures.append(figure.build_figure(c.parents, c.is_end_site, side, first[i], o.style,
                                                         sizes[i], color))
             self.colors.append(color)
+        # each body joint's capsule whose overlay colour it takes (``overlays.tints``)
+        self._carriers = [overlays.carriers(np.asarray(c.parents), f.a) for c, f in zip(self.clips, self.figures)
+                          ] if self.bodies else []
 
     def _to_scene(self, i: int) -> np.ndarray:
         """(4, 4): clip ``i``'s file axes to the scene's (its up-axis turn, then the origin shift)."""
@@ -379,8 +377,10 @@ class Scene:
             chunk = order[s : s + CHUNK]
             rows = [figure.instances(f, self.positions(i, chunk)) for i, f in enumerate(self.figures)]
             bones = [self.bones(i, chunk) for i in range(len(self.bodies))]
+            tints = [None] * len(self.bodies)
             if self.additions is not None:
                 rows = self.additions.add(chunk, rows)
+                tints = [overlays.tints(self.figures[i], rows[i], self._carriers[i]) for i in range(len(self.bodies))]
             per_view = []
             for v in self.views:
                 track = v.rig.track
@@ -396,7 +396,8 @@ class Scene:
                 for v, (view_rows, shift, rects) in zip(self.views, per_view):
                     cam = v.rig.base if v.rig.still else v.rig.base.shifted(shift[j])
                     centre = cam.target - self.upv * (cam.target @ self.upv - v.stage.ground)
-                    poses = tuple(BodyPose(self.bodies[i].mesh, bones[i], j) for i in v.clips) if bones else ()
+                    poses = tuple(BodyPose(self.bodies[i].mesh, bones[i], j, tints[i])
+                                  for i in v.clips) if bones else ()
                     apart = tuple(shown(rows[i][j]) for i in v.clips) if len(v.clips) > 1 else ()
                     tiles.append(Tile(v.viewport, cam, shown(view_rows[j]), tuple(centre), v.fade, v.stage, poses,
                                       apart).with_bounds(rects[j]))

@@ -520,12 +520,81 @@ def test_a_rest_pose_with_the_arms_down_binds_to_a_frame_with_them_apart():
     np.testing.assert_array_equal(body.bind_world(walk)[:, :3, 3], walk.rest_positions())
 
 
-def test_recolouring_overlays_on_a_body_are_said_not_dropped_unseen(tmp_path):
-    """The mesh keeps its colours: highlights and the feet's contact colours would not show, so
-    the summary says so; a body render without them says nothing of it."""
-    clip = bvhrender.load(WALK)
-    small = dict(width=96, height=72, style="body", start=40, end=43)
-    stats = bvhrender.render(clip, tmp_path / "a_%02d.png", highlight_frames="40:60", contacts=True, **small)
-    note, = [n for n in stats.notes if n.startswith("body: ")]
-    assert note.startswith("body: --highlight-frames, --contacts' foot colours recolour the capsule styles only")
-    assert not [n for n in bvhrender.render(clip, tmp_path / "b_%02d.png", **small).notes if n.startswith("body")]
+def green(image: np.ndarray) -> np.ndarray:
+    """Where a frame is green: the highlight colour these tests pick, far from white, black and
+    the side tints."""
+    px = image.astype(int)
+    return px[..., 1] - np.maximum(px[..., 0], px[..., 2]) > 40
+
+
+def test_highlights_colour_the_body(tmp_path, renderer):
+    """The overlays' colours reach the mesh: a highlighted joint's part of the body (a head high,
+    a thigh low), the whole body on highlighted frames and none on the others, over a texture
+    too; the summary says nothing is left out."""
+    size = dict(width=W, height=H, style="body", highlight_color="#00ff00", renderer=renderer, **LIGHT)
+
+    def shot(index=60, **kw):
+        return next(bvhrender.frames(WALK, indices=[index], **size, **kw))
+
+    plain = shot()
+    assert not green(plain).any()
+    head, thigh = (np.argwhere(green(shot(highlight=(joint,)))) for joint in ("Head", "LeftUpLeg"))
+    assert len(head) > 15 and len(thigh) > 15
+    assert head[:, 0].mean() + 20 < thigh[:, 0].mean()  # rows: the head's above the thigh's
+    lit = plain.max(axis=2) > 100  # the white body (the floor is dark)
+    tinted = shot(highlight_frames="50:70")
+    assert (np.abs(tinted.astype(int) - plain).max(axis=2) > 40)[lit].mean() > 0.8 and green(tinted).sum() > 100
+    assert not green(shot(10, highlight_frames="50:70")).any()
+    textured = shot(texture=str(checker(tmp_path / "checker.png")), highlight=("LeftUpLeg",))
+    assert green(textured).sum() > 0.5 * len(thigh)
+    stats = bvhrender.render(WALK, tmp_path / "a_%02d.png", width=96, height=72, style="body", start=40, end=43,
+                             highlight_frames="40:60", contacts=True)
+    assert stats.frames == 3 and not [n for n in stats.notes if n.startswith("body")]
+
+
+def test_planted_feet_turn_the_bodys_foot_green(renderer):
+    """``--contacts``: in frames where a foot is planted, green shows low on the body; the foot's
+    toes, folded into it with no capsule of their own, take its colour (``overlays.carriers``)."""
+    from bvhrender import overlays
+
+    scene = bvhrender.prepare(ZOMBIE, width=W, height=H, style="body", contacts=True, **LIGHT)
+    clip, fig = scene.clips[0], scene.figures[0]
+    carrier = overlays.carriers(np.asarray(clip.parents), fig.a)
+    owners = set(fig.a.tolist())
+    folded = [j for j in range(len(clip.parents)) if j not in owners and carrier[j] != j]
+    assert folded and all(carrier[j] in owners for j in folded)
+    assert all(carrier[j] == j for j in owners)
+    planted = 0
+    for frame in scene.frames(range(0, scene.length, max(1, scene.length // 12))):
+        pose = frame.tiles[0].bodies[0]
+        renderer.draw(frame)
+        rows = np.argwhere(green(renderer.rgb()))[:, 0]
+        if pose.tints is not None and (pose.tints[pose.row, :, :3] == np.float32(overlays.PLANTED)).all(axis=1).any():
+            planted += 1
+            assert len(rows) > 3 and rows.mean() > 0.6 * H  # low in the frame: a foot
+        else:
+            assert not len(rows)
+    assert planted, "no frame with a planted foot"
+    plain = bvhrender.prepare(ZOMBIE, width=W, height=H, style="body", trail=("root",), **LIGHT)
+    assert plain.frame(0).tiles[0].bodies[0].tints is None  # trails change no colour: no tints drawn
+
+
+def test_tints_take_the_changed_capsules_colours_per_joint():
+    """``overlays.tints``: the capsules whose colour changed give their joints' tints (alpha 1),
+    the others none; unchanged rows give None."""
+    from bvhrender import overlays
+    from bvhrender.frame import ROW
+
+    parents = np.array([-1, 0, 1, 1])
+    static = np.zeros((2, ROW), np.float32)
+    static[:, 8:11] = 0.5
+    fig = figure.Figure(np.array([0, 1]), np.array([1, 2]), static, 0.1)
+    rows = np.repeat(static[None], 3, axis=0)
+    carrier = overlays.carriers(parents, fig.a)
+    np.testing.assert_array_equal(carrier, [0, 1, 1, 1])
+    assert overlays.tints(fig, rows, carrier) is None
+    rows[1, 1, 8:11] = (0.0, 1.0, 0.0)
+    tints = overlays.tints(fig, rows, carrier)
+    assert tints.shape == (3, 4, 4) and tints.dtype == np.float32
+    assert not tints[[0, 2]].any() and not tints[1, 0].any()
+    np.testing.assert_array_equal(tints[1, 1:], [[0.0, 1.0, 0.0, 1.0]] * 3)

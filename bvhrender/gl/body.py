@@ -1,13 +1,16 @@
 """The body pass: skinned meshes (``frame.BodyPose``), then their silhouettes' anti-aliasing fins.
 
-Each body is skinned and lit once a frame into a buffer by transform feedback
+Each body is skinned, lit and tinted once a frame into a buffer by transform feedback
 (body_skin.vert.glsl), which its faces then read as vertices, and its fins (body.geom.glsl, one
 point per edge) as a texture the buffer is copied into: skinning again there would cost four
 times the vertices, and a CPU rasteriser runs a vertex shader per index of an indexed draw.
+Tints (the overlays' colours, ``BodyPose.tints``) take a build of the skinning of their own, so
+a body without them fetches none.
 
 Each mesh's buffers are made once and kept for the last few meshes drawn (a render draws one
 per clip; a batch of one rig keeps meeting the same cached mesh); a chunk of frames' bone
-transforms goes up as one float texture per mesh, and each frame only says which row it is.
+transforms (and tints) goes up as one float texture per mesh, and each frame only says which row
+it is.
 Per frame that is three draw calls per body (skin, faces, fins) and no per-vertex work in Python.
 """
 
@@ -30,7 +33,8 @@ class BodyPass:
         import moderngl
 
         self.ctx, self.gl = ctx, moderngl
-        self.skin = program("body_skin.vert.glsl", None, varyings=("out_position", "out_normal", "out_light"))
+        self.skin = {tinted: program("body_skin.vert.glsl", None, {"TINTED": "1"} if tinted else None,
+                                     varyings=("out_position", "out_light", "out_tint")) for tinted in (False, True)}
         # The faces and the fins, untextured and textured: two builds, not a branch on a
         # uniform, which a CPU rasteriser would take both sides of for every pixel.
         self.mesh = {textured: program("body.vert.glsl", "body.frag.glsl", {"TEXTURED": "1"} if textured else None)
@@ -38,7 +42,9 @@ class BodyPass:
         self.fins = {textured: program("body_fins.vert.glsl", "body.frag.glsl",
                                        {"BODY_ROW": str(ROW), **({"TEXTURED": "1"} if textured else {})},
                                        geometry="body.geom.glsl") for textured in (False, True)}
-        self.skin["u_bones"] = 0
+        for p in self.skin.values():
+            p["u_bones"] = 0
+        self.skin[True]["u_tints"] = 4
         for p in (self.mesh[True], self.fins[True]):
             p["u_texture"] = 1
         for p in self.fins.values():
@@ -58,7 +64,8 @@ class BodyPass:
         the bound framebuffer inside its scissor box."""
         from .passes import matrix_bytes
 
-        self.skin["u_view"].write(matrix_bytes(view))
+        for p in self.skin.values():
+            p["u_view"].write(matrix_bytes(view))
         for p in (*self.mesh.values(), *self.fins.values()):
             p["u_proj"].write(matrix_bytes(proj))
         for p in self.fins.values():
@@ -77,10 +84,13 @@ class BodyPass:
         then all their fins (so each fin blends over every body behind it)."""
         gl, ctx = self.gl, self.ctx
         for pose, got in bodies:
-            got.upload(pose.bones)
+            got.upload(pose.bones, pose.tints)
             got.bones.use(0)
-            self.skin["u_row"] = pose.row
-            got.skin.transform(got.skinned, gl.POINTS, vertices=len(pose.mesh.vertices))
+            tinted = pose.tints is not None
+            if tinted:
+                got.tints.use(4)
+            self.skin[tinted]["u_row"] = pose.row
+            got.skin[tinted].transform(got.skinned, gl.POINTS, vertices=len(pose.mesh.vertices))
             got.skinned_texture.write(got.skinned)  # a copy on the GPU, for the fins
         ctx.enable(gl.DEPTH_TEST | gl.CULL_FACE)
         ctx.disable(gl.BLEND)
@@ -113,10 +123,10 @@ class _OnGpu:
                               axis=1).astype(np.float32)
         vbo = ctx.buffer(np.ascontiguousarray(data).tobytes())
         rows = -(-len(mesh.vertices) // ROW)
-        self.skinned = ctx.buffer(reserve=rows * ROW * 9 * 4)  # position, normal, light; whole rows
+        self.skinned = ctx.buffer(reserve=rows * ROW * 12 * 4)  # position, light, tint; whole rows
         # the fins' textures (body.geom.glsl): the skinned vertices, copied in each frame, and
         # each vertex's texture coordinates and colour
-        self.skinned_texture = ctx.texture((3 * ROW, rows), 3, dtype="f4")
+        self.skinned_texture = ctx.texture((3 * ROW, rows), 4, dtype="f4")
         static = np.zeros((rows * ROW, 6), np.float32)
         static[: len(mesh.vertices)] = np.concatenate([mesh.uvs, mesh.colors], axis=1)
         self.static_texture = ctx.texture((2 * ROW, rows), 3, static.tobytes(), dtype="f4")
@@ -124,14 +134,14 @@ class _OnGpu:
             tex.filter = (gl.NEAREST, gl.NEAREST)
         textured = mesh.texture is not None
         # the textured build takes the texture coordinates, the other the colours
-        layout = [(self.skinned, "3f 12x 3f", "in_position", "in_light"),
+        layout = [(self.skinned, "3f 4x 3f 4x 4f", "in_position", "in_light", "in_tint"),
                   (vbo, "56x 3f 12x", "in_uv") if textured else (vbo, "68x 3f", "in_color")]
         faces = ctx.buffer(np.ascontiguousarray(mesh.triangles, np.uint32).tobytes())
         edges = ctx.buffer(np.ascontiguousarray(mesh.edges, np.uint32).tobytes())
         self.faces = ctx.vertex_array(passes.mesh[textured], layout, faces, index_element_size=4)
         self.fins = ctx.vertex_array(passes.fins[textured], [(edges, "4u", "in_edge")])
-        self.skin = ctx.vertex_array(passes.skin, [(vbo, "3f 3f 4f 4f 24x", "in_position", "in_normal",
-                                                    "in_joints", "in_weights")])
+        self.skin = {tinted: ctx.vertex_array(p, [(vbo, "3f 3f 4f 4f 24x", "in_position", "in_normal", "in_joints",
+                                                   "in_weights")]) for tinted, p in passes.skin.items()}
         self.texture = None
         if mesh.texture is not None:
             h, w = mesh.texture.shape[:2]
@@ -139,23 +149,33 @@ class _OnGpu:
             self.texture.filter = (gl.LINEAR, gl.LINEAR)
             self.texture.repeat_x = self.texture.repeat_y = True
         self.mesh, self.ctx, self.gl = mesh, ctx, gl  # holding the mesh keeps its id from being reused
-        self.bones = None  # the texture of the chunk last uploaded...
-        self.bones_of = None  # ... and which array it holds (compared by identity)
+        # the textures of the chunk last uploaded, and which arrays they hold (compared by identity)
+        self.bones = self.tints = None
+        self._held: dict[str, np.ndarray | None] = {"bones": None, "tints": None}
         self._objects = [vbo, self.skinned, self.skinned_texture, self.static_texture, faces, edges, self.faces,
-                         self.fins, self.skin, self.texture]
+                         self.fins, *self.skin.values(), self.texture]
 
-    def upload(self, bones: np.ndarray) -> None:
-        """A chunk's dual quaternions (K, N, 8) as a (2N x K) RGBA float texture, unless it is there."""
-        if self.bones_of is bones:
+    def upload(self, bones: np.ndarray, tints: np.ndarray | None) -> None:
+        """A chunk's dual quaternions (K, N, 8) as a (2N x K) RGBA float texture, and its tints
+        (K, N, 4), if any, as an (N x K) one, unless they are there."""
+        self._texture("bones", bones, 2)
+        if tints is not None:
+            self._texture("tints", tints, 1)
+
+    def _texture(self, name: str, values: np.ndarray, texels: int) -> None:
+        """``values`` (K, N, 4 * texels) into the texture attribute ``name``, made anew for a new size."""
+        if self._held[name] is values:
             return
-        k, n = bones.shape[:2]
-        if self.bones is None or self.bones.size != (2 * n, k):
-            if self.bones is not None:
-                self.bones.release()
-            self.bones = self.ctx.texture((2 * n, k), 4, dtype="f4")
-            self.bones.filter = (self.gl.NEAREST, self.gl.NEAREST)
-        self.bones.write(np.ascontiguousarray(bones, np.float32).tobytes())
-        self.bones_of = bones
+        k, n = values.shape[:2]
+        tex = getattr(self, name)
+        if tex is None or tex.size != (texels * n, k):
+            if tex is not None:
+                tex.release()
+            tex = self.ctx.texture((texels * n, k), 4, dtype="f4")
+            tex.filter = (self.gl.NEAREST, self.gl.NEAREST)
+            setattr(self, name, tex)
+        tex.write(np.ascontiguousarray(values, np.float32).tobytes())
+        self._held[name] = values
 
     def draw(self, vao, mode) -> None:
         if self.texture is not None:
@@ -163,6 +183,6 @@ class _OnGpu:
         vao.render(mode)
 
     def release(self) -> None:
-        for obj in self._objects + [self.bones]:
+        for obj in self._objects + [self.bones, self.tints]:
             if obj is not None:
                 obj.release()

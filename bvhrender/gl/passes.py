@@ -229,7 +229,7 @@ class Passes:
         gl, ctx = self.gl, self.ctx
         if t.bodies and self.bodies is None:
             self.bodies = BodyPass(ctx, self._program)
-            self._lit += [self.bodies.skin, *self.bodies.mesh.values(), *self.bodies.fins.values()]
+            self._lit += [*self.bodies.skin.values(), *self.bodies.mesh.values(), *self.bodies.fins.values()]
             self._figure_key = None  # their camera uniforms too
         self._upload(t.rows)
         self._figure_uniforms(t)

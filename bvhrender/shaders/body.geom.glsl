@@ -12,7 +12,7 @@ layout(points) in;
 layout(triangle_strip, max_vertices = 4) out;
 uniform mat4 u_proj;
 uniform vec4 u_viewport;
-uniform sampler2D u_skinned; // three texels a vertex: position, normal, light (camera space)
+uniform sampler2D u_skinned; // three texels a vertex: position, light, tint (body_skin.vert.glsl's)
 uniform sampler2D u_static;  // two: texture coordinates, colour
 flat in uvec4 v_edge[];
 out Surface {
@@ -20,6 +20,7 @@ out Surface {
     vec3 light;
     vec3 uv;
     vec3 color;
+    vec4 tint;
     float edge;
 } fin;
 
@@ -36,7 +37,8 @@ vec2 to_pixels(vec4 clip) {
 void emit(uint v, vec3 pos, vec4 clip, vec2 shift, float edge) {
     gl_Position = vec4(clip.xy + shift / (0.5 * u_viewport.zw) * clip.w, clip.zw);
     fin.pos = pos;
-    fin.light = fetch(u_skinned, v, 3, 2).xyz;
+    fin.light = fetch(u_skinned, v, 3, 1).xyz;
+    fin.tint = fetch(u_skinned, v, 3, 2);
     fin.uv = fetch(u_static, v, 2, 0).xyz;
     fin.color = fetch(u_static, v, 2, 1).xyz;
     fin.edge = edge;
