@@ -5,7 +5,8 @@ repository, so that switching to bvhrender is one changed import.
 HumanML3D, MDM and T2M-GPT code bases (and their forks) and writes the same kind of video: the
 figure followed by the camera over a floor, the title above it, ground-truth frames in a second
 colour. It needs neither matplotlib nor a system ffmpeg. ``plot_3d_motion_mld`` takes the other
-argument order research code copies, MLD's and MotionLCM's.
+argument order research code copies, MLD's and MotionLCM's. Both take the control ``hint`` of
+OmniControl and MotionLCM, drawn as target markers.
 """
 
 from __future__ import annotations
@@ -57,7 +58,7 @@ def _rig(kinematic_tree: Sequence[Sequence[int]], joints: int) -> skeletons.Rig:
 def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequence[int]], joints: Any,
                    title: str | Sequence[str], dataset: str | None = None, figsize: tuple[float, float] = (3, 3),
                    fps: float = 120, radius: float = 3, vis_mode: str = "default", gt_frames: Sequence[int] = (),
-                   **options: Any) -> RenderStats:
+                   hint: Any = None, **options: Any) -> RenderStats:
     """Write the motion ``joints`` (F, J, 3) as the MP4 or GIF ``save_path`` names.
 
     ``kinematic_tree``: the chains of joint indices drawn as lines; ``title``: the caption
@@ -67,8 +68,11 @@ def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequen
     the video's) rate; ``radius``: the extent of the view, as the original's axis limits
     (widened where the motion is taller: the original draws past them); ``vis_mode``:
     ``gt`` draws the whole motion in the ground-truth colour; ``gt_frames``: frames drawn in that
-    colour. ``options``: any ``RenderOptions`` field, to go beyond the original
-    (``style="bones"``, ``label=True``).
+    colour; ``hint``: the control points of OmniControl and MotionLCM, (F, J, 3) in the motion's
+    units with zeros where a joint is not controlled (or any array of points), every one of them
+    drawn as a fixed target marker on every frame, as the original scatters them.
+    ``options``: any ``RenderOptions`` field, to go beyond the original (``style="bones"``,
+    ``label=True``).
     """
     data = as_positions(joints, IN_MEMORY)
     if dataset in _FLIPPED:
@@ -85,6 +89,9 @@ def plot_3d_motion(save_path: str | os.PathLike, kinematic_tree: Sequence[Sequen
     base = RenderOptions(style="bones", width=width, height=height, camera="follow", distance=distance,
                          title=(title or None) if isinstance(title, str) else title,
                          color=GROUND_TRUTH if vis_mode == "gt" else GENERATED, up="y", grid=False)
+    points = None if hint is None else _hint_points(hint)
+    if points is not None:
+        options.setdefault("targets", points)
     frames = sorted({int(f) for f in gt_frames})
     if frames:
         options.setdefault("highlight_frames", ",".join(f"{f}:{f + 1}" for f in frames))
@@ -98,10 +105,19 @@ def plot_3d_motion_mld(save_path: str | os.PathLike, joints: Any, title: str | S
                        **options: Any) -> RenderStats:
     """``plot_3d_motion`` called as MLD's and MotionLCM's copy is: the joints and title first,
     the chains (t2m's unless given) by keyword, the motion scaled by 1.3 before ``radius``
-    applies, as HumanML3D's (``dataset="humanml"``). MotionLCM's control ``hint`` is not drawn:
-    given one, this is an ``OptionError`` rather than a video without it."""
-    if hint is not None:
-        raise OptionError("hint", "control hints are not drawn; leave hint out, or render the targets from a "
-                                  ".npy of their points with targets=")
+    applies, as HumanML3D's (``dataset="humanml"``); MotionLCM's control ``hint`` drawn as
+    ``plot_3d_motion`` draws it."""
     return plot_3d_motion(save_path, kinematic_tree, joints, title, dataset="humanml", figsize=figsize, fps=fps,
-                          radius=radius, **options)
+                          radius=radius, hint=hint, **options)
+
+
+def _hint_points(hint: Any) -> np.ndarray | None:
+    """The points (K, 3) of a control ``hint``: all of its points but the all-zero ones, which
+    the original takes for "no control here" (its mask is a zero sum of the three coordinates);
+    None for none."""
+    points = np.asarray(hint, np.float64)
+    if points.ndim < 1 or points.shape[-1] != 3:
+        raise OptionError("hint", f"expected control points (..., 3), got shape {points.shape}")
+    points = points.reshape(-1, 3)
+    points = points[points.sum(axis=1) != 0]
+    return points if len(points) else None

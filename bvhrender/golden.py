@@ -77,6 +77,7 @@ class Settings:
     def __post_init__(self) -> None:
         if not isinstance(self.options, RenderOptions):
             raise OptionError("options", f"must be a RenderOptions, got {type(self.options).__name__}")
+        self.options.to_dict()  # what it stores must have a text form (no target points in memory)
         if not isinstance(self.read, ReadOptions):
             raise OptionError("read", f"must be a ReadOptions, got {type(self.read).__name__}")
         if self.frames is not None:

@@ -187,7 +187,11 @@ class _Options:
         return dataclasses.replace(self, **changes)  # type: ignore[type-var]
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: times as text (``"120"``, ``"2.5s"``)."""
+        """JSON-ready: times as text (``"120"``, ``"2.5s"``); ``OptionError`` for what has no
+        text form (target points given in memory)."""
+        if isinstance(getattr(self, "targets", None), np.ndarray):
+            raise OptionError("targets", "points given in memory cannot be stored as text (a golden set's "
+                                         "options.json): save them with np.save and give the file")
         return {f.name: str(v) if isinstance(v := getattr(self, f.name), Time) else v
                 for f in dataclasses.fields(self)}  # type: ignore[arg-type]
 
@@ -253,7 +257,8 @@ class RenderOptions(_Options):
     highlight: tuple[str, ...] = ()  # joints (names or indices) drawn in highlight_color
     highlight_frames: str | None = None  # "0:20,150:196" or "0s:1.5s": the capture's frames, half-open
     highlight_color: str = "#f2c14e"
-    targets: str | None = None  # a .npy of points (K, 3) or (F, K, 3), NaN rows: none then
+    targets: str | np.ndarray | None = None  # a .npy of points (K, 3) or (F, K, 3), NaN rows: none then;
+    # or (the API) the points themselves
     targets_path: bool = False  # join the targets with a line
 
     def __post_init__(self) -> None:
@@ -317,9 +322,10 @@ class RenderOptions(_Options):
         parse_color(self.highlight_color, "highlight_color")
         set_("trail_length", parse_trail_length(self.trail_length))
         if self.targets is not None:
-            from .targets import check_file
+            from .targets import check_array, check_file
 
-            set_("targets", check_file(self.targets))
+            given = self.targets
+            set_("targets", check_file(given) if isinstance(given, (str, os.PathLike)) else check_array(given))
 
 
 def _title(value: Any) -> str | tuple[str, ...]:

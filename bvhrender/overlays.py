@@ -43,7 +43,7 @@ _HAND_WORDS = ("hand", "wrist")
 
 def wanted(o: RenderOptions) -> bool:
     """Whether ``o`` asks for any overlay."""
-    return bool(o.contacts or o.trail or o.highlight or o.highlight_frames or o.targets)
+    return bool(o.contacts or o.trail or o.highlight or o.highlight_frames) or o.targets is not None
 
 
 def row_block(count: int, frames: int) -> np.ndarray:
@@ -138,7 +138,7 @@ class Overlays:
         self.sizes = [max(v.stage.size for v in scene.views if i in v.clips) for i in range(len(scene.clips))]
         self.feet = [self._feet(i) if o.contacts else None for i in range(len(scene.clips))]
         self.trails = [self._trails(i) if o.trail else None for i in range(len(scene.clips))]
-        self.targets = self._targets() if o.targets else None
+        self.targets = self._targets() if o.targets is not None else None
         self.highlights = [self._highlight(i) if o.highlight or o.highlight_frames else None
                            for i in range(len(scene.clips))]
         length = o.trail_length

@@ -1,9 +1,10 @@
-"""Target points from a ``.npy`` file: (K, 3) fixed points, or (F, K, 3) per frame of the capture
-with NaN rows meaning "no target then", in the clip's file units and axes.
+"""Target points from a ``.npy`` file, or (the Python API) an array in memory: (K, 3) fixed
+points, or (F, K, 3) per frame of the capture with NaN rows meaning "no target then", in the
+clip's file units and axes.
 
 Read with ``allow_pickle=False``: a file is data, never code. The shape is judged on its own
-(``check_file``, a usage error before any work); whether F fits the clip, once the clip is read
-(``load``, that file's error).
+(``check_file``, ``check_array``: a usage error before any work); whether F fits the clip, once the
+clip is read (``load``, that file's error).
 """
 
 from __future__ import annotations
@@ -51,16 +52,31 @@ def check_file(path: str | os.PathLike) -> str:
     return os.fspath(path)
 
 
-def load(path: str | os.PathLike, frames: int, where: str) -> np.ndarray:
-    """Targets (F, K, 3) or (1, K, 3) (the same for every frame) as float64; a per-frame array
-    whose F is not the clip's ``frames`` is a ``RenderError`` naming the clip ``where``."""
-    array = _read(path)
-    check_shape(array, repr(os.fspath(path)))
+def check_array(points) -> np.ndarray:
+    """Targets given in memory (anything ``np.asarray`` takes) as a read-only float64 copy, once
+    their shape and type are checked."""
+    array = np.asarray(points)
+    check_shape(array, "the points given")
+    out = np.array(array, np.float64)
+    out.flags.writeable = False
+    return out
+
+
+def load(source: str | os.PathLike | np.ndarray, frames: int, where: str) -> np.ndarray:
+    """Targets (F, K, 3) or (1, K, 3) (the same for every frame) as float64, from a file or an
+    array (``check_array``'s); a per-frame array whose F is not the clip's ``frames`` is a
+    ``RenderError`` naming the clip ``where``."""
+    if isinstance(source, np.ndarray):
+        array, name = source, "the targets given"
+    else:
+        array, name = _read(source), os.fspath(source)
+        check_shape(array, repr(name))
     if array.ndim == 3 and len(array) != frames:
-        raise RenderError(f"{where}: the targets in {os.fspath(path)} have {len(array)} frames, the clip {frames}")
+        raise RenderError(f"{where}: {name if isinstance(source, np.ndarray) else 'the targets in ' + name} "
+                          f"have {len(array)} frames, the clip {frames}")
     out = np.asarray(array, np.float64).reshape(-1, *array.shape[-2:])
     if np.isinf(out).any():  # NaN is "no target"; an infinity is no place
         frame, k = (int(i) for i in np.argwhere(np.isinf(out).any(axis=2))[0])
         where_in = f"target {k}" + (f" of frame {frame}" if array.ndim == 3 else "")
-        raise RenderError(f"{os.fspath(path)}: {where_in} is infinite (NaN marks no target)")
+        raise RenderError(f"{name}: {where_in} is infinite (NaN marks no target)")
     return out

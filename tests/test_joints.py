@@ -335,8 +335,7 @@ def test_plot_3d_motion_is_a_drop_in(tmp_path):
 
 def test_plot_3d_motion_takes_mld_and_motionlcms_argument_order(tmp_path):
     """MLD and MotionLCM call (save_path, joints, title, figsize, fps, radius, kinematic_tree=):
-    the same video as the MDM order with dataset="humanml"; a control hint is refused, not
-    dropped, and nothing is written."""
+    the same video as the MDM order with dataset="humanml"."""
     from bvhrender.compat import plot_3d_motion_mld
     from bvhrender.skeletons import T2M_CHAINS
 
@@ -347,9 +346,33 @@ def test_plot_3d_motion_takes_mld_and_motionlcms_argument_order(tmp_path):
     np.testing.assert_array_equal(np.stack(decode(tmp_path / "mld.mp4")[1]), np.stack(decode(tmp_path / "mdm.mp4")[1]))
     plot_3d_motion_mld(str(tmp_path / "arm.mp4"), walk[:, [0, 3, 6, 9]], "arm", kinematic_tree=[[0, 1, 2, 3]], **size)
     assert (tmp_path / "arm.mp4").stat().st_size > 0
-    with pytest.raises(OptionError, match="hint"):
-        plot_3d_motion_mld(str(tmp_path / "hint.mp4"), walk, "", hint=np.zeros_like(walk), **size)
-    assert not (tmp_path / "hint.mp4").exists()
+
+
+def test_a_control_hint_is_drawn_as_target_markers(tmp_path):
+    """OmniControl's and MotionLCM's ``hint`` (F, J, 3), zero where a joint is not controlled:
+    every controlled point is a fixed magenta marker on every frame, in either argument order;
+    an all-zero hint draws none; a hint that holds no points is refused and nothing written."""
+    from bvhrender import overlays
+    from bvhrender.compat import plot_3d_motion_mld
+    from bvhrender.skeletons import T2M_CHAINS
+
+    walk, size = t2m_walk(8), dict(figsize=(3, 3), fps=20)
+    hint = np.zeros_like(walk)
+    hint[[0, 7], 0] = walk[[0, 7], 0] + [0.6, 0.0, 0.0]  # the pelvis controlled at two frames, clear of the body
+    target = np.array(overlays.TARGET) * 255
+
+    def magenta(path):
+        frames = np.stack(decode(path)[1]).astype(int)
+        return (np.abs(frames - target).max(axis=3) < 60).sum(axis=(1, 2))
+
+    plot_3d_motion_mld(str(tmp_path / "lcm.mp4"), walk, "", hint=hint, **size)
+    bvhrender.plot_3d_motion(str(tmp_path / "omni.mp4"), T2M_CHAINS, walk, "", dataset="humanml", hint=hint, **size)
+    plot_3d_motion_mld(str(tmp_path / "none.mp4"), walk, "", hint=np.zeros_like(walk), **size)
+    assert (magenta(tmp_path / "lcm.mp4") > 10).all() and (magenta(tmp_path / "omni.mp4") > 10).all()
+    assert not magenta(tmp_path / "none.mp4").any()
+    with pytest.raises(OptionError, match=r"hint: expected control points \(\.\.\., 3\), got shape \(8, 22\)"):
+        plot_3d_motion_mld(str(tmp_path / "bad.mp4"), walk, "", hint=hint[..., 0], **size)
+    assert not (tmp_path / "bad.mp4").exists()
 
 
 def test_plot_3d_motion_knows_a_presets_tree_from_any_chains_that_make_it(tmp_path):

@@ -226,6 +226,27 @@ def test_targets_are_markers_where_given_and_a_path_joins_them(walk, tmp_path):
         assert_one_line_error(result, "--targets-path", "give --targets too", status=2)
 
 
+def test_targets_given_in_memory_draw_as_a_files_do(walk, tmp_path):
+    """The API takes the points themselves (a copy, read-only) and draws them as it draws the
+    file's; a bad shape is refused at once, and a golden set, whose options are stored as text,
+    refuses them with what to do instead."""
+    from bvhrender.golden import Settings
+
+    points = walk.world_positions()[::20, 0]
+    path = tmp_path / "points.npy"
+    np.save(path, points)
+    size = dict(width=160, height=120, targets_path=True)
+    from_file = bvhrender.prepare(walk, targets=str(path), **size).frame(50).tiles[0].rows
+    options = bvhrender.RenderOptions(targets=points, **size)
+    points[:] = 0.0  # the caller's array changes after: the options hold their own copy
+    assert not options.targets.flags.writeable
+    np.testing.assert_array_equal(bvhrender.prepare(walk, options).frame(50).tiles[0].rows, from_file)
+    with pytest.raises(bvhrender.OptionError, match=r"targets: the points given: expected points .* shape \(4,\)"):
+        bvhrender.RenderOptions(targets=np.zeros(4))
+    with pytest.raises(bvhrender.OptionError, match="save them with np.save and give the file"):
+        Settings(options)
+
+
 def test_batch_takes_targets_per_capture_and_a_bad_one_fails_that_file_alone(tmp_path):
     src, aims = tmp_path / "in", tmp_path / "aims"
     (src / "a").mkdir(parents=True)
