@@ -18,8 +18,10 @@ bound, inside the scissor box it is given.
 from __future__ import annotations
 
 import re
+from collections import OrderedDict
 from functools import lru_cache
 from importlib import resources
+from typing import Any
 
 import numpy as np
 
@@ -33,6 +35,7 @@ SHADOW_STRENGTH = 0.55  # how dark a shadow gets (its reach: bounds.py)
 LIGHT = np.array([-0.45, 0.75, 0.55]) / np.linalg.norm([-0.45, 0.75, 0.55])  # in camera space
 
 _LABELS_KEPT = 64  # label textures kept on the GPU, the least recently drawn released first
+_CAMERAS_KEPT = 16  # cameras whose figure uniform values are kept (a grid of samples has a dozen tiles)
 
 _INCLUDE = re.compile(r'^#include "([\w.]+)"$', re.MULTILINE)
 
@@ -135,6 +138,8 @@ class Passes:
         self._instance_vaos: dict = {}
         self._label_textures: dict[tuple, object] = {}  # by the mask (shape and bytes) and shadow
         self._figure_key: tuple | None = None  # the camera and stage the figure uniforms hold
+        # the figure programs' uniform values of the last few cameras, by id (``_figure_values``)
+        self._figure_kept: OrderedDict[int, tuple] = OrderedDict()
 
     def _program(self, vert: str, frag: str | None, defines: dict[str, str] | None = None, *,
                  geometry: str | None = None, varyings: tuple[str, ...] = ()):
@@ -231,6 +236,7 @@ class Passes:
             self.bodies = BodyPass(ctx, self._program)
             self._lit += [*self.bodies.skin.values(), *self.bodies.mesh.values(), *self.bodies.fins.values()]
             self._figure_key = None  # their camera uniforms too
+            self._figure_kept.clear()
         self._upload(t.rows)
         self._figure_uniforms(t)
         ctx.viewport = t.viewport
@@ -264,23 +270,35 @@ class Passes:
         if self._figure_key is not None and key[0] is self._figure_key[0] and key[1:] == self._figure_key[1:]:
             return
         self._figure_key = key
-        cam, stage = t.camera, t.stage
-        view, proj = cam.view(), cam.projection()
-        self._set(self.programs["shadow"], {
-            "u_background": 0, "u_view_proj": matrix_bytes(proj @ view), "u_up": tuple(stage.up),
-            "u_ground": stage.ground, "u_size": stage.size, "u_balls": int(not stage.bones)})
-        self._set(self.programs["impostor"], {
-            "u_view": matrix_bytes(view), "u_proj": (proj[0, 0], proj[1, 1]),
-            "u_viewport": tuple(float(v) for v in t.viewport), "u_near": cam.near, "u_min_px": stage.min_px,
-            "u_depth": (proj[2, 2], proj[2, 3])})
-        dist = float(np.linalg.norm(cam.target - cam.eye))
-        self._shading({"u_up_cam": tuple(view[:3, :3] @ np.asarray(stage.up, float)),
-                       "u_bg": tuple(stage.background), "u_fog": (dist, dist + 2.5 * stage.size)})
-
-    def _shading(self, values: dict) -> None:
-        """shading.glsl's uniforms, in each program that uses them."""
-        for p in self._lit:
+        for p, values in self._figure_values(t):
             self._set(p, values)
+
+    def _figure_values(self, t: Tile) -> list[tuple[Any, dict]]:
+        """Each figure program with its uniform values for the tile's camera, stage and viewport,
+        kept for the last few cameras: tiles side by side take turns, and working the values
+        out again each time cost ~0.1 ms a frame of two tiles (llvmpipe, ad hoc)."""
+        cam, stage = t.camera, t.stage
+        kept = self._figure_kept.get(id(cam))
+        if kept is not None and kept[0] is cam and kept[1] == (stage, t.viewport):
+            self._figure_kept.move_to_end(id(cam))
+            return kept[2]
+        view, proj = cam.view(), cam.projection()
+        dist = float(np.linalg.norm(cam.target - cam.eye))
+        shading = {"u_up_cam": tuple(view[:3, :3] @ np.asarray(stage.up, float)), "u_bg": tuple(stage.background),
+                   "u_fog": (dist, dist + 2.5 * stage.size)}
+        values = [
+            (self.programs["shadow"], {
+                "u_background": 0, "u_view_proj": matrix_bytes(proj @ view), "u_up": tuple(stage.up),
+                "u_ground": stage.ground, "u_size": stage.size, "u_balls": int(not stage.bones)}),
+            (self.programs["impostor"], {
+                "u_view": matrix_bytes(view), "u_proj": (proj[0, 0], proj[1, 1]),
+                "u_viewport": tuple(float(v) for v in t.viewport), "u_near": cam.near, "u_min_px": stage.min_px,
+                "u_depth": (proj[2, 2], proj[2, 3])}),
+            *((p, shading) for p in self._lit)]
+        self._figure_kept[id(cam)] = (cam, (stage, t.viewport), values)  # holding the camera keeps its id
+        while len(self._figure_kept) > _CAMERAS_KEPT:
+            self._figure_kept.popitem(last=False)
+        return values
 
     def _set(self, p, values: dict) -> None:
         """``values`` (numbers, tuples; bytes for a matrix) into those of ``p``'s uniforms it
