@@ -72,17 +72,20 @@ def onion(
     return image
 
 
-def _bodies(scene: Scene, chunk: np.ndarray, fade: str) -> tuple[BodyPose, ...]:
+def _bodies(scene: Scene, chunk: np.ndarray, fade: str, rows: np.ndarray) -> tuple[BodyPose, ...]:
     """With ``--style body``, a body in each pose, faded as the capsules are (a copy of the mesh
-    in each pose's colours)."""
+    in each pose's colours), with the tints the overlays gave its figure ``rows``, faded alike."""
     if not scene.bodies:
         return ()
     mesh, bones = scene.bodies[0].mesh, scene.bones(0, chunk)
+    tints = scene.tints(0, rows) if scene.additions is not None else None
     if fade == "none" or len(chunk) < 2:
-        return tuple(BodyPose(mesh, bones, j) for j in range(len(chunk)))
+        return tuple(BodyPose(mesh, bones, j, tints) for j in range(len(chunk)))
     bg = np.asarray(parse_color(scene.options.background, "background"), np.float32)
-    weight = OLDEST * (1 - np.arange(len(chunk)) / (len(chunk) - 1))
-    return tuple(BodyPose(dataclasses.replace(mesh, colors=mesh.colors + np.float32(w) * (bg - mesh.colors)), bones, j)
+    weight = (OLDEST * (1 - np.arange(len(chunk)) / (len(chunk) - 1))).astype(np.float32)
+    if tints is not None:
+        tints[..., :3] += weight[:, None, None] * tints[..., 3:] * (bg - tints[..., :3])
+    return tuple(BodyPose(dataclasses.replace(mesh, colors=mesh.colors + w * (bg - mesh.colors)), bones, j, tints)
                  for j, w in enumerate(weight))
 
 
@@ -93,13 +96,13 @@ def _draw(scene: Scene, picks: list[int], fade: str, renderer: Renderer | None, 
     rows = figure.instances(fig, scene.positions(0, chunk))
     if scene.additions is not None:
         rows = scene.additions.add(chunk, [rows])[0]
+    bodies = _bodies(scene, chunk, fade, rows)
     poses = rows[:, : len(fig)]
     if fade != "none" and len(picks) > 1:
         weight = OLDEST * (1 - np.arange(len(picks)) / (len(picks) - 1))  # the last pose is itself
         bg = np.asarray(parse_color(o.background, "background"), np.float32)
         poses[:, :, 8:11] += weight[:, None, None].astype(np.float32) * (bg - poses[:, :, 8:11])
     drawn = np.concatenate([poses.reshape(-1, rows.shape[2]), rows[-1, len(fig):]])
-    bodies = _bodies(scene, chunk, fade)
     tiles = []
     for view in scene.views:  # each of --views a tile, as in a render
         cam = view.rig.base

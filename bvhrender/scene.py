@@ -237,6 +237,11 @@ class Scene:
         return self.bodies[i].bones(transforms(self.clips[i], *clock.sources(np.asarray(k, np.int64)),
                                                clock.resampled))
 
+    def tints(self, i: int, rows: np.ndarray) -> np.ndarray | None:
+        """Clip ``i``'s body's joint tints (C, N, 4) from its figure rows (C, M, ROW) as the
+        overlays recoloured them (``overlays.tints``); None where they changed no colour."""
+        return overlays.tints(self.figures[i], rows, self._carriers[i])
+
     def positions(self, i: int, k: Sequence[int] | np.ndarray) -> np.ndarray:
         """World positions (K, N, 3) of clip ``i`` at output frames ``k``, in the scene's axes
         (its up axis, moved by the scene's origin, in the first clip's units): where the frames
@@ -380,7 +385,7 @@ class Scene:
             tints = [None] * len(self.bodies)
             if self.additions is not None:
                 rows = self.additions.add(chunk, rows)
-                tints = [overlays.tints(self.figures[i], rows[i], self._carriers[i]) for i in range(len(self.bodies))]
+                tints = [self.tints(i, rows[i]) for i in range(len(self.bodies))]
             per_view = []
             for v in self.views:
                 track = v.rig.track

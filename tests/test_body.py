@@ -552,6 +552,21 @@ def test_highlights_colour_the_body(tmp_path, renderer):
     assert stats.frames == 3 and not [n for n in stats.notes if n.startswith("body")]
 
 
+def test_an_onion_skin_of_a_body_shows_each_poses_highlight(renderer):
+    """``onion``: every pose's body takes the overlays' tints, faded with the pose."""
+    from bvhrender.onionskin import onion
+
+    shots = {name: onion(WALK, width=2 * W, height=H, style="body", frames=[0, 50, 100], renderer=renderer,
+                         highlight_color="#00ff00", **kw, **LIGHT)
+             for name, kw in (("plain", {}), ("highlighted", {"highlight": ("LeftUpLeg",)}))}
+    def greenish(image):  # the oldest pose fades far towards the black background
+        px = image.astype(int)
+        return px[..., 1] > 1.4 * np.maximum(px[..., 0], px[..., 2]) + 8
+
+    assert not greenish(shots["plain"]).any()
+    assert components(greenish(shots["highlighted"])) == 3
+
+
 def test_planted_feet_turn_the_bodys_foot_green(renderer):
     """``--contacts``: in frames where a foot is planted, green shows low on the body; the foot's
     toes, folded into it with no capsule of their own, take its colour (``overlays.carriers``)."""
