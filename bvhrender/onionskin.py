@@ -72,6 +72,12 @@ def onion(
     return image
 
 
+def _fading(count: int) -> np.ndarray:
+    """How far each of ``count`` poses is faded towards the background, oldest first (float32):
+    ``OLDEST`` down to 0, the last pose itself."""
+    return (OLDEST * (1 - np.arange(count) / (count - 1))).astype(np.float32)
+
+
 def _bodies(scene: Scene, chunk: np.ndarray, fade: str, rows: np.ndarray) -> tuple[BodyPose, ...]:
     """With ``--style body``, a body in each pose, faded as the capsules are (a copy of the mesh
     in each pose's colours), with the tints the overlays gave its figure ``rows``, faded alike."""
@@ -82,7 +88,7 @@ def _bodies(scene: Scene, chunk: np.ndarray, fade: str, rows: np.ndarray) -> tup
     if fade == "none" or len(chunk) < 2:
         return tuple(BodyPose(mesh, bones, j, tints) for j in range(len(chunk)))
     bg = np.asarray(parse_color(scene.options.background, "background"), np.float32)
-    weight = (OLDEST * (1 - np.arange(len(chunk)) / (len(chunk) - 1))).astype(np.float32)
+    weight = _fading(len(chunk))
     if tints is not None:
         tints[..., :3] += weight[:, None, None] * tints[..., 3:] * (bg - tints[..., :3])
     return tuple(BodyPose(dataclasses.replace(mesh, colors=mesh.colors + w * (bg - mesh.colors)), bones, j, tints)
@@ -99,9 +105,8 @@ def _draw(scene: Scene, picks: list[int], fade: str, renderer: Renderer | None, 
     bodies = _bodies(scene, chunk, fade, rows)
     poses = rows[:, : len(fig)]
     if fade != "none" and len(picks) > 1:
-        weight = OLDEST * (1 - np.arange(len(picks)) / (len(picks) - 1))  # the last pose is itself
         bg = np.asarray(parse_color(o.background, "background"), np.float32)
-        poses[:, :, 8:11] += weight[:, None, None].astype(np.float32) * (bg - poses[:, :, 8:11])
+        poses[:, :, 8:11] += _fading(len(picks))[:, None, None] * (bg - poses[:, :, 8:11])
     drawn = np.concatenate([poses.reshape(-1, rows.shape[2]), rows[-1, len(fig):]])
     tiles = []
     for view in scene.views:  # each of --views a tile, as in a render
