@@ -78,13 +78,20 @@ class Camera:
 
     def shifted(self, delta: np.ndarray) -> Camera:
         """The same camera moved by ``delta`` (eye and target together): the same rotation and
-        projection, bit for bit (a follow camera makes one a tile a frame)."""
+        projection, bit for bit (a follow camera makes one a tile a frame), and the same ``base``."""
         cam = replace(self, eye=self.eye + delta, target=self.target + delta)
         view = self._view.copy()
         view[:3, 3] = -view[:3, :3] @ cam.eye
         view.flags.writeable = False
-        cam.__dict__.update(_view=view, _projection=self._projection)  # where cached_property keeps them
+        # where cached_property keeps the matrices
+        cam.__dict__.update(_view=view, _projection=self._projection, _base=self.base)
         return cam
+
+    @property
+    def base(self) -> Camera:
+        """The camera this one was ``shifted`` from, else itself: all it shares with it (rotation,
+        projection, distance to the target) is the same, so the renderer works that out once."""
+        return self.__dict__.get("_base", self)
 
     def project(self, points: np.ndarray, width: int, height: int) -> np.ndarray:
         """(..., 3) world points to (..., 3): pixel x, pixel y from the top, distance along the view."""

@@ -1,5 +1,7 @@
 """Camera framing: everything inside the picture, tightly, in any units; follow glides without lag."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -83,6 +85,20 @@ def test_projection_puts_the_pictures_top_in_row_0():
     assert above[1] < 60 < below[1]
     shifted = cam.shifted(np.array([1.0, 0, 0]))  # a follow camera moves eye and target together
     np.testing.assert_allclose(shifted.project(cam.target + [1.0, 0, 0], 160, 120), cam.project(cam.target, 160, 120))
+
+
+def test_a_shifted_camera_keeps_its_base_and_all_but_where_it_is():
+    """``shifted`` keeps rotation and projection bit for bit and the camera it came from as its
+    ``base``, however often it is shifted; a camera made any other way is its own base."""
+    cam = camera.make_rig("fit", np.array([[0.0, 0, 0], [0, 2, 0]]), "y", 4 / 3).base
+    once = cam.shifted(np.array([1.0, 0, 0]))
+    twice = once.shifted(np.array([0, 0, 2.0]))
+    assert cam.base is cam and once.base is cam and twice.base is cam
+    np.testing.assert_array_equal(twice.view()[:3, :3], cam.view()[:3, :3])
+    np.testing.assert_array_equal(twice.projection(), cam.projection())
+    np.testing.assert_allclose(twice.eye - cam.eye, [1.0, 0, 2.0])
+    remade = dataclasses.replace(twice, fov_y=30.0)
+    assert remade.base is remade
 
 
 def test_follow_track_keeps_a_fast_root_within_reach_and_glides():

@@ -246,15 +246,19 @@ def test_a_renderer_draws_frames_of_any_size(walk, renderer):
 
 
 def test_tiles_taking_turns_draw_as_each_one_drawn_first(walk):
-    """Side-by-side tiles alternate their cameras every frame, and the figure uniforms of the
-    last few are kept by camera: a tile whose camera comes back with another viewport or stage
-    must get its own, so every frame looks as it does drawn first by a fresh renderer."""
+    """Side-by-side tiles alternate their cameras every frame, and what their uniforms share
+    with a camera's base (a follow camera's shifts share one) is kept for the last few: a tile
+    whose camera comes back with another viewport or stage must get its own, and a follow
+    camera where it has moved, so every frame looks as it does drawn first by a fresh renderer."""
     scene = bvhrender.prepare([walk, ZOMBIE], width=160, height=60, layout="side", camera="fit")
     first, second = scene.frame(10).tiles
     moved = dataclasses.replace(second, camera=first.camera)  # the first tile's camera, the second's place
     thinner = dataclasses.replace(first, stage=dataclasses.replace(first.stage, min_px=4.0))
     frames = [scene.frame(k) for k in (10, 20, 30)]
     frames += [dataclasses.replace(frames[0], tiles=(first, moved)), dataclasses.replace(frames[0], tiles=(thinner,))]
+    following = bvhrender.prepare([walk, ZOMBIE], width=160, height=60, layout="side", camera="follow")
+    frames += [following.frame(k) for k in (10, 40, 70)]
+    assert frames[-1].tiles[0].camera.base is frames[-2].tiles[0].camera.base
     with gl.Renderer(16, 16) as kept:
         seen = []
         for frame in frames:
@@ -266,6 +270,7 @@ def test_tiles_taking_turns_draw_as_each_one_drawn_first(walk):
             np.testing.assert_array_equal(image, fresh.rgb())
     assert np.abs(seen[3].astype(int) - seen[0]).max() > 40  # the moved tile shows its own view
     assert np.abs(seen[4].astype(int) - seen[0]).max() > 40  # and thicker sticks show
+    assert np.abs(seen[7].astype(int) - seen[6]).max() > 40  # the follow camera moved on
 
 
 def test_renderers_sharing_a_thread_each_draw_their_own_frames(walk, renderer):

@@ -35,7 +35,7 @@ SHADOW_STRENGTH = 0.55  # how dark a shadow gets (its reach: bounds.py)
 LIGHT = np.array([-0.45, 0.75, 0.55]) / np.linalg.norm([-0.45, 0.75, 0.55])  # in camera space
 
 _LABELS_KEPT = 64  # label textures kept on the GPU, the least recently drawn released first
-_CAMERAS_KEPT = 16  # cameras whose figure uniform values are kept (a grid of samples has a dozen tiles)
+_VALUES_KEPT = 32  # uniform values kept per pass kind and tile (a grid of samples has a dozen tiles)
 
 _INCLUDE = re.compile(r'^#include "([\w.]+)"$', re.MULTILINE)
 
@@ -138,8 +138,7 @@ class Passes:
         self._instance_vaos: dict = {}
         self._label_textures: dict[tuple, object] = {}  # by the mask (shape and bytes) and shadow
         self._figure_key: tuple | None = None  # the camera and stage the figure uniforms hold
-        # the figure programs' uniform values of the last few cameras, by id (``_figure_values``)
-        self._figure_kept: OrderedDict[int, tuple] = OrderedDict()
+        self._values: OrderedDict[tuple, tuple] = OrderedDict()  # ``_kept``'s, the last used last
 
     def _program(self, vert: str, frag: str | None, defines: dict[str, str] | None = None, *,
                  geometry: str | None = None, varyings: tuple[str, ...] = ()):
@@ -154,19 +153,40 @@ class Passes:
             raise RenderError(f"shader {vert}/{frag} does not compile: {' '.join(str(e).split())}") from None
 
     # -- the floor -----------------------------------------------------------------------------
+    def _kept(self, kind: str, t: Tile, make) -> Any:
+        """What ``make()`` gives for the tile's base camera (``Camera.base``: a follow camera's
+        shifts share one), stage, viewport and fog, kept for the last few: per frame, a follow
+        camera and tiles taking turns work out only what moves (a grid of samples spent ~0.8 ms
+        a frame working out all of its ten tiles' uniforms, ad hoc). Kept by identity, with the
+        objects held, so a camera or stage made anew is worked out anew."""
+        base = t.camera.base
+        key = (kind, id(base), id(t.stage), t.viewport, t.fade)
+        kept = self._values.get(key)
+        if kept is not None and kept[0] is base and kept[1] is t.stage:
+            self._values.move_to_end(key)
+            return kept[2]
+        value = make()
+        self._values[key] = (base, t.stage, value)
+        while len(self._values) > _VALUES_KEPT:
+            self._values.popitem(last=False)
+        return value
+
     def _floor_uniforms(self, p, t: Tile) -> None:
         """The uniforms ground and grid share: camera, floor plane, colours."""
-        cam, stage = t.camera, t.stage
-        proj = cam.projection()
-        axis_u, axis_v = floor_axes(stage.up)
-        floor, line = floor_colours(stage.background)
-        values = {"u_viewport": tuple(float(v) for v in t.viewport), "u_proj": (proj[0, 0], proj[1, 1]),
-                  "u_eye": tuple(cam.eye), "u_up": tuple(stage.up), "u_axis_u": tuple(axis_u),
-                  "u_axis_v": tuple(axis_v), "u_ground": stage.ground, "u_centre": tuple(t.centre),
-                  "u_fade": t.fade, "u_spacing": stage.spacing, "u_bg": tuple(stage.background),
-                  "u_floor": floor, "u_line": line}
-        values["u_cam_rot"] = matrix_bytes(cam.view()[:3, :3].T)
-        self._set(p, values)
+        def fixed() -> dict:
+            cam, stage = t.camera, t.stage
+            proj = cam.projection()
+            axis_u, axis_v = floor_axes(stage.up)
+            floor, line = floor_colours(stage.background)
+            return {"u_viewport": tuple(float(v) for v in t.viewport), "u_proj": (proj[0, 0], proj[1, 1]),
+                    "u_up": tuple(stage.up), "u_axis_u": tuple(axis_u), "u_axis_v": tuple(axis_v),
+                    "u_ground": stage.ground, "u_fade": t.fade, "u_spacing": stage.spacing,
+                    "u_bg": tuple(stage.background), "u_floor": floor, "u_line": line,
+                    "u_delta": tuple(abs(a - b) for a, b in zip(line, floor)),  # the grid's
+                    "u_cam_rot": matrix_bytes(cam.view()[:3, :3].T)}
+
+        self._set(p, self._kept("floor", t, fixed))
+        self._set(p, {"u_eye": tuple(t.camera.eye), "u_centre": tuple(t.centre)})
 
     def ground(self, t: Tile) -> None:
         """The sky and the fogged floor over the whole tile."""
@@ -191,8 +211,7 @@ class Passes:
         self._floor_uniforms(p, t)
         axis_u, axis_v = floor_axes(stage.up)
         floor, line = floor_colours(stage.background)
-        self._set(p, {"u_phase": tuple(np.mod([np.dot(t.centre, axis_u), np.dot(t.centre, axis_v)], stage.spacing)),
-                      "u_delta": tuple(abs(a - b) for a, b in zip(line, floor))})
+        self._set(p, {"u_phase": tuple(np.mod([np.dot(t.centre, axis_u), np.dot(t.centre, axis_v)], stage.spacing))})
         ctx.enable_only(gl.BLEND)
         # lines lighter than the floor add, darker ones take away; the alpha stays the floor's
         ctx.blend_equation = gl.FUNC_ADD if sum(line) >= sum(floor) else gl.FUNC_REVERSE_SUBTRACT
@@ -236,7 +255,7 @@ class Passes:
             self.bodies = BodyPass(ctx, self._program)
             self._lit += [*self.bodies.skin.values(), *self.bodies.mesh.values(), *self.bodies.fins.values()]
             self._figure_key = None  # their camera uniforms too
-            self._figure_kept.clear()
+            self._values.clear()
         self._upload(t.rows)
         self._figure_uniforms(t)
         ctx.viewport = t.viewport
@@ -270,35 +289,29 @@ class Passes:
         if self._figure_key is not None and key[0] is self._figure_key[0] and key[1:] == self._figure_key[1:]:
             return
         self._figure_key = key
-        for p, values in self._figure_values(t):
+        for p, values in self._kept("figure", t, lambda: self._figure_fixed(t)):
             self._set(p, values)
+        cam = t.camera
+        view = cam.view()
+        self._set(self.programs["shadow"], {"u_view_proj": matrix_bytes(cam.projection() @ view)})
+        self._set(self.programs["impostor"], {"u_view": matrix_bytes(view)})
 
-    def _figure_values(self, t: Tile) -> list[tuple[Any, dict]]:
-        """Each figure program with its uniform values for the tile's camera, stage and viewport,
-        kept for the last few cameras: tiles side by side take turns, and working the values
-        out again each time cost ~0.1 ms a frame of two tiles (llvmpipe, ad hoc)."""
+    def _figure_fixed(self, t: Tile) -> list[tuple[Any, dict]]:
+        """Each figure program with the uniform values its tile's camera shares with the camera's
+        ``base`` (all but where it is), for its stage and viewport."""
         cam, stage = t.camera, t.stage
-        kept = self._figure_kept.get(id(cam))
-        if kept is not None and kept[0] is cam and kept[1] == (stage, t.viewport):
-            self._figure_kept.move_to_end(id(cam))
-            return kept[2]
         view, proj = cam.view(), cam.projection()
         dist = float(np.linalg.norm(cam.target - cam.eye))
         shading = {"u_up_cam": tuple(view[:3, :3] @ np.asarray(stage.up, float)), "u_bg": tuple(stage.background),
                    "u_fog": (dist, dist + 2.5 * stage.size)}
-        values = [
+        return [
             (self.programs["shadow"], {
-                "u_background": 0, "u_view_proj": matrix_bytes(proj @ view), "u_up": tuple(stage.up),
-                "u_ground": stage.ground, "u_size": stage.size, "u_balls": int(not stage.bones)}),
+                "u_background": 0, "u_up": tuple(stage.up), "u_ground": stage.ground, "u_size": stage.size,
+                "u_balls": int(not stage.bones)}),
             (self.programs["impostor"], {
-                "u_view": matrix_bytes(view), "u_proj": (proj[0, 0], proj[1, 1]),
-                "u_viewport": tuple(float(v) for v in t.viewport), "u_near": cam.near, "u_min_px": stage.min_px,
-                "u_depth": (proj[2, 2], proj[2, 3])}),
+                "u_proj": (proj[0, 0], proj[1, 1]), "u_viewport": tuple(float(v) for v in t.viewport),
+                "u_near": cam.near, "u_min_px": stage.min_px, "u_depth": (proj[2, 2], proj[2, 3])}),
             *((p, shading) for p in self._lit)]
-        self._figure_kept[id(cam)] = (cam, (stage, t.viewport), values)  # holding the camera keeps its id
-        while len(self._figure_kept) > _CAMERAS_KEPT:
-            self._figure_kept.popitem(last=False)
-        return values
 
     def _set(self, p, values: dict) -> None:
         """``values`` (numbers, tuples; bytes for a matrix) into those of ``p``'s uniforms it
