@@ -245,6 +245,38 @@ def test_a_renderer_draws_frames_of_any_size(walk, renderer):
         assert renderer.rgb().shape == (h, w, 3)
 
 
+def test_a_capsules_ends_are_the_spheres_there(walk, renderer):
+    """The impostors' ray cast: each end of a capsule lying across the view and away from it
+    shades as the sphere of its radius there does (its caps are those spheres), and its middle
+    is drawn too."""
+    from bvhrender.frame import ROW
+
+    frame = bvhrender.prepare(walk, SMALL, camera="fit").frame(0)
+    tile = frame.tiles[0]
+    cam, size = tile.camera, tile.stage.size
+    right, radius = cam.view()[0, :3], 0.15 * size
+    across = (right + 0.2 * cam.view()[2, :3]) * 0.25 * size  # to the right and a little away
+    ends = cam.target - across, cam.target + across
+
+    def shot(a, b, alpha=1.0):
+        row = np.zeros((1, ROW), np.float32)
+        row[0, 0:3], row[0, 3], row[0, 4:7], row[0, 8:12] = a, radius, b, (0.9, 0.9, 0.9, alpha)
+        renderer.draw(dataclasses.replace(frame, tiles=(dataclasses.replace(tile, rows=row),)))
+        return renderer.rgb().astype(int)
+
+    capsule, empty = shot(*ends), shot(*ends, alpha=0.0)
+    for end, outward in zip(ends, (-1, 1)):
+        sphere = shot(end, end)
+        x, y = cam.project(end, *SMALL_SIZE)[:2]
+        reach = cam.project(end + outward * radius * right, *SMALL_SIZE)[0] - x  # the sphere's radius in pixels
+        near, far = sorted(int(round(x + f * reach)) for f in (0.3, 0.7))  # past the axis's end, inside the rim
+        cap = (slice(int(round(y)) - 1, int(round(y)) + 2), slice(near, far + 1))
+        assert np.abs(sphere[cap] - empty[cap]).max() > 40  # the sphere is there
+        assert np.abs(sphere[cap] - capsule[cap]).max() <= 2  # and the capsule's end is it
+    x, y = (int(round(v)) for v in cam.project(cam.target, *SMALL_SIZE)[:2])
+    assert np.abs(capsule[y, x] - empty[y, x]).max() > 40
+
+
 def test_tiles_taking_turns_draw_as_each_one_drawn_first(walk):
     """Side-by-side tiles alternate their cameras every frame, and what their uniforms share
     with a camera's base (a follow camera's shifts share one) is kept for the last few: a tile

@@ -15,7 +15,9 @@ in vec4 in_a;                // a.xyz, radius
 in vec4 in_b;                // b.xyz, depth bias
 in vec4 in_color;             // rgb, alpha (0: not drawn)
 flat out vec3 v_a;
-flat out vec3 v_b;
+flat out vec3 v_ba;          // impostor.frag.glsl's: what is the same for the whole capsule
+flat out vec4 v_k;
+flat out float v_bb;
 flat out float v_r;
 flat out float v_bias;
 flat out vec3 v_color;
@@ -39,8 +41,12 @@ void main() {
     float px_per_unit = abs(u_proj.y) * u_viewport.w * 0.5;   // at depth 1
     float r = max(in_a.w, u_min_px * max(-a.z, -b.z) / px_per_unit);
     v_a = a;
-    v_b = b;
     v_r = r;
+    vec3 ba = b - a;
+    float baba = dot(ba, ba), aba = dot(a, ba);
+    v_ba = ba;
+    v_k = vec4(baba, aba, baba * dot(a, a) - aba * aba - r * r * baba, dot(a, a) - r * r);
+    v_bb = dot(b, b) - r * r;
     v_bias = in_b.w;
     v_color = in_color.rgb;
     v_alpha = in_color.a;
