@@ -4,8 +4,9 @@
 // background, which the frame held before any shadow).
 uniform sampler2D u_background;
 in vec3 v_p;
+in float v_s;
 flat in vec3 v_a;
-flat in vec3 v_b;
+flat in vec3 v_ab;
 flat in vec2 v_h;
 flat in float v_r;
 flat in float v_size;
@@ -14,9 +15,8 @@ out vec4 f_color;
 #include "shadow_reach.glsl"
 
 void main() {
-    vec3 ab = v_b - v_a;
-    float s = clamp(dot(v_p - v_a, ab) / max(dot(ab, ab), 1e-12), 0.0, 1.0);
-    float d = length(v_p - (v_a + s * ab));
+    float s = clamp(v_s, 0.0, 1.0);
+    float d = length(v_p - (v_a + s * v_ab));
     float h = mix(v_h.x, v_h.y, s);
     float x = clamp(1.0 - d / reach(v_r, h, v_size), 0.0, 1.0);
     float fall = clamp(1.0 - h / (SHADOW_HEIGHT * v_size), 0.0, 1.0);

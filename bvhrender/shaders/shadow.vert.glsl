@@ -1,6 +1,8 @@
 #version 330
 // A soft shadow under each capsule: a quad on the floor around the capsule's foot-print,
-// widening with height. The fragment shader measures the distance to the projected axis.
+// widening with height. The fragment shader measures the distance to the projected axis; what
+// is the same over the whole quad comes to it worked out, as flat inputs, and where along the
+// axis a point lies as an interpolated one (it is affine in the point, so interpolation is exact).
 uniform mat4 u_view_proj;
 uniform vec3 u_up;
 uniform float u_ground;
@@ -10,10 +12,11 @@ in vec4 in_a;                // a.xyz, radius
 in vec4 in_b;                // b.xyz, depth bias (unused here)
 in float in_alpha;           // under 1: a translucent overlay, which casts none; below 0: a body's
                              // capsule, drawn as its mesh, casting the shadow
-out vec3 v_p;
-flat out vec3 v_a;
-flat out vec3 v_b;
-flat out vec2 v_h;
+out vec3 v_p;                // on the floor
+out float v_s;               // along the axis, from a (0) to b (1), unclamped
+flat out vec3 v_a;           // the axis's ends on the floor: a, and b - a
+flat out vec3 v_ab;
+flat out vec2 v_h;           // the ends' heights over it
 flat out float v_r;
 flat out float v_size;
 
@@ -39,8 +42,9 @@ void main() {
     float s = (gl_VertexID & 1) == 0 ? -1.0 : 1.0;
     vec3 p = ((gl_VertexID & 2) == 0 ? a - dir * w : b + dir * w) + side * s * w;
     v_p = p;
+    v_s = dot(p - a, axis) / max(dot(axis, axis), 1e-12);
     v_a = a;
-    v_b = b;
+    v_ab = axis;
     v_h = vec2(ha, hb);
     v_r = r;
     v_size = u_size;
