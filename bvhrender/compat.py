@@ -115,7 +115,10 @@ def _hint_points(hint: Any) -> np.ndarray | None:
     """The points (K, 3) of a control ``hint``: all of its points but the all-zero ones, which
     the original takes for "no control here" (its mask is a zero sum of the three coordinates);
     None for none."""
-    points = np.asarray(hint, np.float64)
+    try:
+        points = np.asarray(hint, np.float64)
+    except (ValueError, TypeError) as e:  # ragged lists, text
+        raise OptionError("hint", f"expected control points (..., 3) of numbers: {' '.join(str(e).split())}") from None
     if points.ndim < 1 or points.shape[-1] != 3:
         raise OptionError("hint", f"expected control points (..., 3), got shape {points.shape}")
     points = points.reshape(-1, 3)

@@ -55,7 +55,10 @@ def check_file(path: str | os.PathLike) -> str:
 def check_array(points) -> np.ndarray:
     """Targets given in memory (anything ``np.asarray`` takes) as a read-only float64 copy, once
     their shape and type are checked."""
-    array = np.asarray(points)
+    try:
+        array = np.asarray(points)
+    except (ValueError, TypeError) as e:  # ragged lists
+        raise OptionError("targets", f"the points given are no array of numbers: {' '.join(str(e).split())}") from None
     check_shape(array, "the points given")
     out = np.array(array, np.float64)
     out.flags.writeable = False

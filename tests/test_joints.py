@@ -372,6 +372,8 @@ def test_a_control_hint_is_drawn_as_target_markers(tmp_path):
     assert not magenta(tmp_path / "none.mp4").any()
     with pytest.raises(OptionError, match=r"hint: expected control points \(\.\.\., 3\), got shape \(8, 22\)"):
         plot_3d_motion_mld(str(tmp_path / "bad.mp4"), walk, "", hint=hint[..., 0], **size)
+    with pytest.raises(OptionError, match=r"hint: expected control points \(\.\.\., 3\) of numbers"):
+        plot_3d_motion_mld(str(tmp_path / "bad.mp4"), walk, "", hint=[[0.0, 0.0, 0.0], [1.0, 2.0]], **size)
     assert not (tmp_path / "bad.mp4").exists()
 
 

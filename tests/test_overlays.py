@@ -243,6 +243,8 @@ def test_targets_given_in_memory_draw_as_a_files_do(walk, tmp_path):
     np.testing.assert_array_equal(bvhrender.prepare(walk, options).frame(50).tiles[0].rows, from_file)
     with pytest.raises(bvhrender.OptionError, match=r"targets: the points given: expected points .* shape \(4,\)"):
         bvhrender.RenderOptions(targets=np.zeros(4))
+    with pytest.raises(bvhrender.OptionError, match="targets: the points given are no array of numbers"):
+        bvhrender.RenderOptions(targets=[[0.0, 0.0, 0.0], [1.0, 2.0]])  # ragged
     with pytest.raises(bvhrender.OptionError, match="save them with np.save and give the file"):
         Settings(options)
 
