@@ -1,10 +1,13 @@
 """The output clock: which instant of a capture each output frame shows.
 
 A render selects a half-open range of a capture (``start``/``end``) and plays it at an output
-rate. At the capture's own rate output frame k is capture frame ``first + k``; at another rate it
-falls between two capture frames, and ``Timeline.sources`` says which two and how far between,
-for the clip to blend (``Clip.blend``). Nothing here holds a frame: a render asks for one chunk
-of output frames at a time, however long the output is.
+rate for as long as the range lasts: two seconds of a 24 fps capture are 48 frames, or 60 at
+30 fps. At the capture's own rate output frame k is capture frame ``first + k``; at another rate
+it falls between two capture frames, and ``Timeline.sources`` says which two and how far between,
+for the clip to blend (``Clip.blend``): the last ones between the range's last frame and the one
+after it, where the capture has one; at the capture's end the output stops at its last frame.
+Nothing here holds a frame: a render asks for one chunk of output frames at a time, however long
+the output is.
 """
 
 from __future__ import annotations
@@ -24,7 +27,9 @@ MAX_FRAMES = 2**22  # output frames a render may have (19 hours at 60 fps); more
 class Timeline:
     """``length`` output frames at ``fps`` showing capture frames ``first`` to
     ``first + count - 1`` of a capture with ``frame_time`` seconds per frame; ``step`` capture
-    frames pass per output frame (exactly 1.0 at the capture's own rate)."""
+    frames pass per output frame (exactly 1.0 at the capture's own rate). A resampled output's
+    frames blend capture frames ``first`` to ``first + reach - 1``: the range's, and the frame
+    after it where there is one."""
 
     first: int
     count: int
@@ -32,6 +37,7 @@ class Timeline:
     fps: float
     length: int
     step: float = 1.0
+    reach: int = 0
 
     @property
     def resampled(self) -> bool:
@@ -44,7 +50,7 @@ class Timeline:
         if not self.resampled:
             return self.first + k, np.zeros(len(k))
         u = k * (1.0 / self.fps) / self.frame_time  # as the output times are: k output frame times
-        i0 = np.clip(np.floor(u + 1e-9).astype(np.int64), 0, self.count - 2)
+        i0 = np.clip(np.floor(u + 1e-9).astype(np.int64), 0, max(self.reach, self.count) - 2)
         return self.first + i0, np.clip(u - i0, 0.0, 1.0)
 
     def capture_time(self, k: int) -> tuple[int, float]:
@@ -56,6 +62,9 @@ class Timeline:
 # Rates this close are one: a BVH frame time has 6 or 7 digits (0.0333333 s is 30.00003 fps), and
 # resampling it to 30 fps would drop the last frame to a rounding.
 SAME_RATE = 1e-5
+# Output frames this close to a range's end are on it: rounded frame times put a frame due exactly
+# at the end a hair before or after it.
+ROUNDING = 0.01
 
 
 def select(num_frames: int, frame_time: float, start: Time | None = None, end: Time | None = None,
@@ -74,12 +83,20 @@ def select(num_frames: int, frame_time: float, start: Time | None = None, end: T
     count = stop - first
     fps = 1.0 / frame_time if fps is None else fps
     step = 1.0 if count < 2 or abs(fps * frame_time - 1.0) <= SAME_RATE else 1.0 / (fps * frame_time)
-    out = count if step == 1.0 else math.floor((count - 1) / step + 1e-9) + 1
+    # Output frames while the range lasts (before the time of the frame after it, which they may
+    # blend towards) or, at the capture's end, up to its last frame: nothing lies past it.
+    reach = count + (stop < num_frames)
+    if step == 1.0:
+        out = count
+    elif reach > count:
+        out = math.ceil(count / step - ROUNDING)
+    else:
+        out = math.floor((count - 1) / step + ROUNDING) + 1
     if out > MAX_FRAMES:
         raise OptionError("fps", f"{fps:g} fps over {count * frame_time:.6g} s of {name} makes {out:,} frames, "
                                  f"more than the {MAX_FRAMES:,} a render may have; choose a lower rate or a "
                                  "shorter range")
-    return Timeline(first, count, frame_time, fps, out, step)
+    return Timeline(first, count, frame_time, fps, out, step, reach)
 
 
 def evenly_spaced(length: int, count: int) -> list[int]:

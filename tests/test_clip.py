@@ -94,6 +94,25 @@ def test_resample_matches_its_definition_on_a_real_capture():
     assert (np.linalg.norm(mid - before, axis=2) <= step + 1e-6).all()
 
 
+@pytest.mark.parametrize("fps, frames", [(24, 48), (30, 60), (60, 120), (10, 20), (23, 46)])
+def test_a_resampled_range_lasts_as_long_as_the_range(fps, frames):
+    """Two seconds of the 24 fps walk are as many frames as two seconds at the output rate; the
+    last ones blend towards the frame just after the range, which the file has. Its frame time,
+    0.0416667, puts that frame a hair after 3 s at 30 fps: still not in the range."""
+    clip = bvhrender.load(WALK)
+    scene = bvhrender.prepare(clip, bvhrender.RenderOptions(start="1s", end="3s", fps=fps, width=64, height=48))
+    assert scene.length == frames
+    before, weight = scene.timelines[0].sources(np.arange(frames))
+    assert before.min() == 24 and before.max() + (weight[-1] > 0) <= 72 and (weight <= 1).all()
+
+
+def test_a_resampled_range_at_the_captures_end_stops_at_its_last_frame():
+    clip = bvhrender.load(WALK)  # 101 frames at 24 fps: the last at 4.1667 s, 125 frames of 30 fps on
+    scene = bvhrender.prepare(clip, bvhrender.RenderOptions(start="1s", fps=30, width=64, height=48))
+    before, weight = scene.timelines[0].sources(np.arange(scene.length))
+    assert scene.length == 96 and before[-1] + weight[-1] == pytest.approx(100, abs=1e-3)
+
+
 @pytest.mark.parametrize("fps", [0, -1, float("inf"), float("nan"), "30", 1e9])
 def test_resample_refuses_rates_that_cannot_be_held(fps):
     with pytest.raises(OptionError) as info:
