@@ -179,7 +179,18 @@ def _flag(field: str, value: Any) -> bool:
 
 
 class _Options:
-    """What both option records share: checked keyword replacement and plain-dict round trips."""
+    """What both option records share: checked keyword replacement, plain-dict round trips, and
+    equality and hashing by value that hold for a field given as an array (target points)."""
+
+    def _key(self) -> tuple:
+        return tuple((v.shape, v.dtype.str, v.tobytes()) if isinstance(v := getattr(self, f.name), np.ndarray) else v
+                     for f in dataclasses.fields(self))  # type: ignore[arg-type]
+
+    def __eq__(self, other: object) -> bool:
+        return self._key() == other._key() if type(other) is type(self) else NotImplemented
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
     def replace(self, **changes: Any):
         """A copy with some fields changed (and validated again)."""
@@ -214,7 +225,7 @@ def check_names(cls: type, names) -> None:
             raise OptionError(str(name), f"unknown {cls.__name__} field{hint}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # _Options compares them
 class RenderOptions(_Options):
     """Everything that decides what a render looks like and how it is encoded.
 
@@ -394,7 +405,7 @@ def parse_trail_length(value: Time | str | float) -> Time | str:
     return length
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ReadOptions(_Options):
     """How a file is read into a clip.
 

@@ -241,6 +241,10 @@ def test_targets_given_in_memory_draw_as_a_files_do(walk, tmp_path):
     points[:] = 0.0  # the caller's array changes after: the options hold their own copy
     assert not options.targets.flags.writeable
     np.testing.assert_array_equal(bvhrender.prepare(walk, options).frame(50).tiles[0].rows, from_file)
+    # options compare and hash by value, the points' too (NumPy's == would be ambiguous)
+    same = bvhrender.RenderOptions(targets=walk.world_positions()[::20, 0], **size)
+    assert same == options and hash(same) == hash(options) and len({same, options}) == 1
+    assert options != options.replace(targets=options.targets + 1.0) and options != options.replace(targets=str(path))
     with pytest.raises(bvhrender.OptionError, match=r"targets: the points given: expected points .* shape \(4,\)"):
         bvhrender.RenderOptions(targets=np.zeros(4))
     with pytest.raises(bvhrender.OptionError, match="targets: the points given are no array of numbers"):
