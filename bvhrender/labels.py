@@ -28,21 +28,29 @@ def label_scale(height: int) -> int:
 def fit(text: str, width: int, scale: int, keep: int = 0) -> str:
     """``text`` shortened with "..." so its mask is at most ``width`` pixels wide, keeping room
     for ``keep`` more characters after it."""
-    room = max(0, (width // scale + 1) // ADVANCE - keep)  # characters that fit
+    return _shorten(text, (width // scale + 1) // ADVANCE - keep)
+
+
+def _shorten(text: str, room: int) -> str:
+    """``text`` in at most ``room`` characters, ending in "..." where it is cut."""
     if len(text) <= room:
         return text
-    return text[: room - 3] + "..." if room > 3 else text[:room]
+    return text[: room - 3] + "..." if room > 3 else text[: max(room, 0)]
 
 
 def tile_names(names: list[str], views: list[str | None], widths: list[int], scale: int,
                keeps: list[int]) -> list[str]:
     """Each tile's label, its clip's name and view (``walk: side``) at most its ``widths``
-    pixels wide with room for ``keeps`` more characters: the name is shortened first, and where
-    less than three of its letters would show in any tile, every tile shows its view alone
-    (tiles of one render read alike), shortened last."""
+    pixels wide with room for ``keeps`` more characters: the name is shortened first, alike in
+    every tile that shows it, and where less than three of its letters would show in any tile,
+    every tile shows its view alone (tiles of one render read alike), shortened last."""
     room = [(w // scale + 1) // ADVANCE - k - len(f": {v}") for w, k, v in zip(widths, keeps, views)]
     named = all(len(n) <= r or r >= 6 for n, v, r in zip(names, views, room) if v)  # three letters and "..."
-    return [fit(n, w, scale, k + len(f": {v}")) + f": {v}" if v and named else fit(v or n, w, scale, k)
+    least: dict[str, int] = {}
+    for n, v, r in zip(names, views, room):
+        if v:
+            least[n] = min(r, least.get(n, r))
+    return [_shorten(n, least[n]) + f": {v}" if v and named else fit(v or n, w, scale, k)
             for n, v, w, k in zip(names, views, widths, keeps)]
 
 

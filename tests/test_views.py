@@ -289,10 +289,14 @@ def test_a_narrow_tiles_label_drops_the_clip_name_before_cutting_the_view():
     for chars in range(1, 30):  # never a bare ": view", never wider than the tile
         label = tile_name("bvhtoolbox_walk", "three-quarter", width(chars), 1, keep=2)
         assert not label.startswith(":") and len(label) <= max(chars - 2, 0)
-    # tiles of one render read alike: where one has no room for the name, none shows it
+    # tiles of one render read alike: a name is shortened alike in all its tiles, and where one
+    # has no room for it, none shows it
     views = ["front", "three-quarter"]
     assert tile_names(["walk01_sci_e007"] * 2, views, [width(22)] * 2, 1, [0, 0]) == [
-        "walk01_sci_e007: front", "walk...: three-quarter"]
+        "walk...: front", "walk...: three-quarter"]
+    two = ["walk01_sci_e007", "run"] * 2
+    assert tile_names(two, [v for v in views for _ in "ab"], [width(22)] * 4, 1, [0] * 4) == [
+        "walk...: front", "run: front", "walk...: three-quarter", "run: three-quarter"]
     assert tile_name("walk01_sci_e007", "front", width(20), 1) == "walk01_sci...: front"  # alone, it fits
     assert tile_names(["walk01_sci_e007"] * 2, views, [width(20)] * 2, 1, [0, 0]) == views
 
