@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from . import audio, signals
+from . import audio, camera, signals
 from .encode import GIF_MAX_FPS, Output, frame_rate, open_sink
 from .errors import OptionError, OutputError
 from .gl import Renderer, shared
@@ -51,7 +51,7 @@ class RenderStats:
     output: str | None = None  # the one output, if there was one
     outputs: tuple[str, ...] = ()  # every output, in order
     camera: str | None = None  # the first output's
-    notes: tuple[str, ...] = ()  # every output's, each once
+    notes: tuple[str, ...] = ()  # every output's, each once (several outputs' cameras as one count)
     each: tuple[Written, ...] = ()  # every output's own figures, in order
 
     @property
@@ -159,9 +159,23 @@ def render(
     finally:
         r.trim()
     outputs = tuple(job.target.path for job in jobs)
-    notes = tuple(dict.fromkeys(note for scene, _, _ in plans for note in scene.notes))
     return RenderStats(total, time.perf_counter() - started, outputs[0] if len(outputs) == 1 else None, outputs,
-                       plans[0][0].camera_mode, notes, tuple(each))
+                       plans[0][0].camera_mode, _notes([scene for scene, _, _ in plans]), tuple(each))
+
+
+def _notes(scenes: list[Scene]) -> tuple[str, ...]:
+    """Every output's notes, each once; several outputs' cameras as one count of what ``auto``
+    took (each output's own is in ``RenderStats.each``)."""
+    notes = dict.fromkeys(note for scene in scenes for note in scene.notes)
+    chosen = [scene.camera_mode for scene in scenes if any(n.startswith("camera:") for n in scene.notes)]
+    if len(chosen) < 2:
+        return tuple(notes)
+    modes = dict.fromkeys(chosen)
+    counts = (f"{chosen[0]} for all" if len(modes) == 1 else
+              ", ".join(f"{mode} for {chosen.count(mode)}" for mode in modes) + " of")
+    return (f"camera: {counts} {len(chosen)} outputs (auto: follow where the figure would be under "
+            f"{camera.MIN_FILL:.0%} of the frame's height in the fitted view)",
+            *(n for n in notes if not n.startswith("camera:")))
 
 
 @dataclass(frozen=True)

@@ -145,6 +145,7 @@ def test_results_render_one_output_per_sample_beside_the_named_one(tmp_path):
     result = run_bvhrender(tmp_path / "results.npy", "-o", tmp_path / "out.mp4", "--size", "64x48")
     assert result.returncode == 0, result.stderr
     assert "out_00.mp4" in result.stderr and "out_01.mp4" in result.stderr
+    assert result.stderr.count("camera:") == 1 and " 2 outputs (auto:" in result.stderr  # one count, not a note each
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out_00.mp4", "out_01.mp4", "results.npy"]
     assert [len(decode(tmp_path / f"out_0{i}.mp4")[1]) for i in (0, 1)] == [6, 4]
 
