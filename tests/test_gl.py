@@ -99,6 +99,18 @@ def test_a_floor_without_grid_lines_is_the_same_under_a_moving_camera(renderer):
         assert (moved > 4) if grid else (moved == 0), grid
 
 
+def test_a_floor_without_grid_lines_still_stands_out_from_the_sky(renderer):
+    """Without its lines the floor is a larger step from the sky, so that where the fog is
+    thinnest, under the figure, it reads as the ground (it was once the 11 levels the floor
+    between lines is, a floor one hardly saw)."""
+    frame = bvhrender.prepare(WALK, SMALL, camera="fit", grid=False).frame(0)
+    t = frame.tiles[0]
+    renderer.draw(dataclasses.replace(frame, tiles=(dataclasses.replace(t, rows=t.rows[:0]),)))
+    image = renderer.rgb().astype(int).sum(axis=2) / 3
+    x, y, _ = t.camera.project(np.asarray(t.centre)[None], *t.viewport[2:])[0]
+    assert image[int(y) - 2 : int(y) + 3, int(x) - 2 : int(x) + 3].mean() - image[0].mean() > 25
+
+
 def test_two_clips_in_one_view_are_bounded_apart(renderer):
     """Two figures in one view (--layout overlay) get a rectangle each, and each holds every
     pixel its own figure and shadows change: what lies between them is not restored and

@@ -35,6 +35,7 @@ SHADOW_STRENGTH = 0.55  # how dark a shadow gets (its reach: bounds.py)
 LIGHT = np.array([-0.45, 0.75, 0.55]) / np.linalg.norm([-0.45, 0.75, 0.55])  # in camera space
 
 _LABELS_KEPT = 64  # label textures kept on the GPU, the least recently drawn released first
+FLOOR_STEP = 0.12  # a floor without grid lines: this much lighter than the sky (0.045 with them)
 _VALUES_KEPT = 32  # uniform values kept per pass kind and tile (a grid of samples has a dozen tiles)
 
 _INCLUDE = re.compile(r'^#include "([\w.]+)"$', re.MULTILINE)
@@ -88,12 +89,15 @@ def _floor_axes(up: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]
 
 
 @lru_cache(maxsize=8)
-def floor_colours(bg: tuple[float, float, float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+def floor_colours(bg: tuple[float, float, float], grid: bool = True) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """Floor and grid-line colours a step lighter than a dark background (darker than a light
-    one). (Asked for by every tile of every frame, of a render's one background: kept.)"""
+    one); a floor without lines a larger step, so that it still reads as the ground the feet and
+    their shadows are on. (Asked for by every tile of every frame, of a render's one background:
+    kept.)"""
     rgb = np.asarray(bg, float)
     step = 1.0 if rgb @ (0.299, 0.587, 0.114) < 0.5 else -1.0
-    return tuple(np.clip(rgb + step * 0.045, 0, 1).tolist()), tuple(np.clip(rgb + step * 0.17, 0, 1).tolist())
+    floor = np.clip(rgb + step * (0.045 if grid else FLOOR_STEP), 0, 1)
+    return tuple(floor.tolist()), tuple(np.clip(rgb + step * 0.17, 0, 1).tolist())
 
 
 def label_image(mask: np.ndarray, shadow: int) -> np.ndarray:
@@ -177,7 +181,7 @@ class Passes:
             cam, stage = t.camera, t.stage
             proj = cam.projection()
             axis_u, axis_v = floor_axes(stage.up)
-            floor, line = floor_colours(stage.background)
+            floor, line = floor_colours(stage.background, stage.grid)
             return {"u_viewport": tuple(float(v) for v in t.viewport), "u_proj": (proj[0, 0], proj[1, 1]),
                     "u_up": tuple(stage.up), "u_axis_u": tuple(axis_u), "u_axis_v": tuple(axis_v),
                     "u_ground": stage.ground, "u_fade": t.fade, "u_spacing": stage.spacing,
