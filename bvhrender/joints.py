@@ -113,6 +113,15 @@ def as_positions(array: np.ndarray, where: str) -> np.ndarray:
     return array.reshape(len(array), -1, 3) if found == "flat" else array
 
 
+def point_doubt(positions: np.ndarray) -> str | None:
+    """What says that (F, J, 3) positions hold no figure, or None: every joint at one point in
+    every frame (a model's output of zeros, a padded sample) draws as a dot."""
+    spread = float(np.ptp(positions, axis=1).max()) if positions.shape[1] > 1 else 1.0
+    if spread > 1e-9 * max(1.0, float(np.abs(positions).max())):
+        return None
+    return "every joint is at one point in every frame: there is no figure to draw (an array of zeros?)"
+
+
 def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, fps: float | None = None,
          names: Sequence[str] | None = None, source: str = "<string>", caption: str | None = None,
          part: str | None = None, doubt: str | None = None) -> JointClip:
@@ -123,6 +132,7 @@ def make(positions: np.ndarray, *, skeleton: str | skeletons.Rig | None = None, 
     where = IN_MEMORY if source == "<string>" else source
     positions = as_positions(positions, where)
     check_positions(positions, where)
+    doubt = "; ".join(filter(None, (doubt, point_doubt(positions)))) or None
     if isinstance(skeleton, skeletons.Rig):
         rig, reason = skeleton, "given"
         if len(rig) != positions.shape[1]:

@@ -100,6 +100,19 @@ def test_feature_vectors_still_normalised_are_said_to_look_so(tmp_path):
     assert f"{tmp_path / 'gen.npy'}: {doubt}" in stats.notes
 
 
+def test_an_array_with_every_joint_at_one_point_is_said_to_hold_no_figure(tmp_path):
+    """A model's output of zeros renders (a dot, on a floor), with a warning in info and the summary."""
+    np.save(tmp_path / "zeros.npy", np.zeros((6, 22, 3), np.float32))
+    doubt = bvhrender.load(tmp_path / "zeros.npy").doubt
+    assert doubt.startswith("every joint is at one point in every frame")
+    assert bvhrender.from_joints(np.ones((6, 22, 3)) * 3.0).doubt == doubt  # anywhere, not only at zero
+    assert bvhrender.from_joints(t2m_walk(6)).doubt is None
+    info = run_bvhrender("info", tmp_path / "zeros.npy")
+    assert info.returncode == 0 and f"warning:     {doubt}" in info.stdout
+    stats = bvhrender.render(tmp_path / "zeros.npy", tmp_path / "z.png", width=96, height=72, start=3)
+    assert f"{tmp_path / 'zeros.npy'}: {doubt}" in stats.notes and (tmp_path / "z.png").exists()
+
+
 def test_kit_features_decode_with_the_kit_preset(tmp_path):
     rng = np.random.default_rng(1)
     feats = rng.normal(size=(12, 251)) * 0.01
