@@ -4,9 +4,10 @@ Each glyph is 5 pixels wide and 9 tall: rows 0-6 above the baseline (capitals an
 rows 7-8 for descenders. Glyphs sit in 6x10 cells (one blank column and row between them).
 Latin-1 is covered (printable ASCII 32-126 and 160-255, so captions in most Western European
 languages read right), and so is the typographic punctuation prompts are full of (curly quotes,
-dashes, the ellipsis); any other character draws as a hollow box. Accented letters are built
-from their base letter and an accent: a capital squeezed to five rows under a one-row accent, a
-small letter under a two-row one.
+dashes, the ellipsis); a letter built on a Latin-1 one (ř, ő, ą) or like one (ł) draws as that
+letter, and any other character as a hollow box. Accented letters are built from their base
+letter and an accent: a capital squeezed to five rows under a one-row accent, a small letter
+under a two-row one.
 """
 
 from __future__ import annotations
@@ -90,7 +91,7 @@ def _latin1_words(ascii_words: list[str]) -> list[str]:
 # Typographic punctuation (what a word processor or a language model writes for quotes and
 # dashes) drawn as the ASCII sign it stands for, and the ellipsis as three dots in one cell, so
 # that a caption keeps its length.
-_LOOKALIKES = dict(zip("‘’‚‛“”„‟‐‑‒–—―−", "'','\"\"\"\"-------"))
+_LOOKALIKES = dict(zip("‘’‚‛“”„‟‐‑‒–—―−łŁđĐıħĦ", "'','\"\"\"\"-------lLdÐihH"))
 _ELLIPSIS = "000000l00"
 
 # Index 0..94 is ASCII 32..126, 95..190 is 160..255, 191 the ellipsis and 192 the box for
@@ -101,13 +102,18 @@ assert _GLYPHS.shape == (193, GLYPH_H, GLYPH_W)
 _ELLIPSIS_INDEX, _BOX = 191, 192
 
 
-def _glyph_index(char: str) -> int:
+def _glyph_index(char: str, decomposed: bool = False) -> int:
+    """The glyph of ``char``; a letter beyond Latin-1 built on one it covers (Dvořák's ř, Łódź's
+    ź) draws as that letter, not as a box (the accent goes)."""
     code = ord(_LOOKALIKES.get(char, char))
     if 32 <= code <= 126:
         return code - 32
     if 160 <= code <= 255:
         return code - 160 + 95
-    return _ELLIPSIS_INDEX if char == "…" else _BOX
+    if char == "…":
+        return _ELLIPSIS_INDEX
+    base = unicodedata.normalize("NFKD", char)[:1]
+    return _BOX if decomposed or base in ("", char) else _glyph_index(base, True)
 
 
 def _line_mask(line: str) -> np.ndarray:

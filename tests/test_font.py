@@ -37,7 +37,7 @@ def test_latin1_is_covered_and_every_glyph_distinct():
     codes = [c for c in range(33, 256) if c < 127 or (c > 160 and c != 0xAD)]  # soft hyphen draws as "-"
     glyphs = {chr(c): text_mask(chr(c)).tobytes() for c in codes}
     assert len(set(glyphs.values())) == len(glyphs)
-    box = text_mask("\u0101").tobytes()
+    box = text_mask("\u4e2d").tobytes()
     assert box not in glyphs.values()
     assert np.array_equal(text_mask("\u00ad"), text_mask("-")) and not text_mask("\u00a0").any()
     # an accented letter is its base letter's ink under an accent
@@ -46,10 +46,18 @@ def test_latin1_is_covered_and_every_glyph_distinct():
 
 
 def test_unknown_characters_draw_a_box():
-    box = text_mask("\u0101")
+    box = text_mask("\u4e2d")
     assert box.shape == (GLYPH_H, GLYPH_W)
     assert box[0].all() and box[6].all() and box[:7, 0].all() and box[:7, -1].all()
     assert np.array_equal(text_mask("\t"), box)
+
+
+def test_letters_beyond_latin1_draw_as_the_letter_they_are_built_on():
+    """Central European names and prompts: an accent Latin-1 lacks goes, the letter stays; what
+    is like no covered letter (a CJK character, the euro sign) is still a box."""
+    assert np.array_equal(text_mask("Dvořák, Łódź, Kraków, Gdańsk, Erdős"),
+                          text_mask("Dvorák, Lódz, Kraków, Gdansk, Erdos"))
+    assert np.array_equal(text_mask("\u20ac"), text_mask("\u4e2d"))
 
 
 def test_descenders_below_the_baseline():
