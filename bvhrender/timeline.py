@@ -36,8 +36,8 @@ class Timeline:
     frame_time: float
     fps: float
     length: int
-    step: float = 1.0
-    reach: int = 0
+    step: float
+    reach: int
 
     @property
     def resampled(self) -> bool:
@@ -50,7 +50,7 @@ class Timeline:
         if not self.resampled:
             return self.first + k, np.zeros(len(k))
         u = k * (1.0 / self.fps) / self.frame_time  # as the output times are: k output frame times
-        i0 = np.clip(np.floor(u + 1e-9).astype(np.int64), 0, max(self.reach, self.count) - 2)
+        i0 = np.clip(np.floor(u + 1e-9).astype(np.int64), 0, self.reach - 2)
         return self.first + i0, np.clip(u - i0, 0.0, 1.0)
 
     def capture_time(self, k: int) -> tuple[int, float]:
