@@ -34,7 +34,18 @@ from typing import BinaryIO, NoReturn
 
 import numpy as np
 
-from .bvh_motion import BINARY, DECIMAL, MAX_VALUE, NONFINITE, line_ends, out_of_range, quote, read_motion, short
+from .bvh_motion import (
+    BINARY,
+    DECIMAL,
+    MAX_VALUE,
+    NONFINITE,
+    comma_hint,
+    line_ends,
+    out_of_range,
+    quote,
+    read_motion,
+    short,
+)
 from .errors import BVHError
 from .skeleton import CHANNEL_NAMES, Skeleton
 
@@ -295,7 +306,7 @@ class _Header:
             lines.append(self.cursor.line)
             self.cursor.take()
         if len(values) != 3:
-            stop = f", then {quote(token)}" if len(values) < 3 and token is not None else ""
+            stop = f", then {quote(token)}{comma_hint(token)}" if len(values) < 3 and token is not None else ""
             self._fail(f"expected 3 numbers after OFFSET, got {len(values)}{stop}", line)
         if not np.isfinite(values).all():
             self._fail("OFFSET values must be finite", line)
@@ -393,7 +404,7 @@ class _Header:
         token = self.cursor.peek()
         if token is None:
             self._fail(f"missing {what}{where}")
-        self._fail(f"expected {what}{where}, got {quote(token)}")
+        self._fail(f"expected {what}{where}, got {quote(token)}{comma_hint(token)}")
 
     def _fail(self, message: str, line: int | None = None) -> NoReturn:
         raise BVHError(message, self.source, line or self.cursor.line)

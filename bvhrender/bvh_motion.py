@@ -54,6 +54,16 @@ def quote(token: str | bytes) -> str:
     return repr(short(token))
 
 
+_DECIMAL_COMMA = re.compile(r"[+-]?\d+,\d+")
+
+
+def comma_hint(token: str | bytes) -> str:
+    """What to add to a message about a token that is a number with a decimal comma (an
+    exporter writing its locale's numbers), else nothing."""
+    text = token.decode("latin-1") if isinstance(token, bytes) else token
+    return " (a decimal comma: BVH numbers take a point)" if _DECIMAL_COMMA.fullmatch(text) else ""
+
+
 def out_of_range(value: float) -> str:
     return f"{value!r} is out of range (BVH values must be within ±1e9)"
 
@@ -245,7 +255,7 @@ def _convert_slowly(chunk: bytes, line: int, source: str) -> np.ndarray:
             if BINARY.search(token):
                 raise BVHError("not a BVH text file", source, at)
             kind = "a finite number" if _DATA_NONFINITE.fullmatch(token) else "a number"
-            raise BVHError(f"{quote(token)} is not {kind}", source, at)
+            raise BVHError(f"{quote(token)} is not {kind}{comma_hint(token)}", source, at)
         value = float(token)
         if not abs(value) <= MAX_VALUE:
             raise BVHError(_refused(token, value), source, at)
