@@ -103,6 +103,7 @@ def test_binary_and_missing_files(cli, tmp_path):
     (["batch", str(WALK.parent), "-o", "out", "--shard", "3/2"], "--shard"),
     (["batch", str(WALK.parent), "-o", "out", "--device", "two"], "--device"),
     (["ifno", WALK], "ifno"),
+    ([str(WALK.parent), "-o", "x.mp4"], f"is a folder; to render every capture in it: bvhrender batch {WALK.parent}"),
 ])
 def test_usage_errors_are_one_line_and_exit_2_before_any_work(cli, tmp_path, monkeypatch, args, flag):
     monkeypatch.chdir(tmp_path)

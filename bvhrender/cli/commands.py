@@ -30,7 +30,7 @@ def _progress(quiet: bool, unit: str = "frames", label: str = ""):
 
 
 @cli.command("render")
-@click.argument("clips", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.argument("clips", nargs=-1, required=True, type=params.ClipPath())
 @click.option("-o", "--output", required=True, type=click.Path(),
               help="Output: .mp4, .gif, a PNG pattern such as frames/%05d.png, or one still.png.")
 @shared(PICTURE, VIDEO, SOUND, READ)

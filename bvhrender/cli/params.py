@@ -6,6 +6,8 @@ Each type parses its text once, with the library's own parser, so a bad value is
 
 from __future__ import annotations
 
+import os
+import shlex
 from typing import Any
 
 import click
@@ -178,6 +180,19 @@ class DeviceType(_LibraryType):
             raise OptionError("device", f"{text!r}: expected a device number (0, 1, ...)"
                                         + (" or 'all'" if self.allow_all else ""))
         return int(text)
+
+
+class ClipPath(click.Path):
+    """A capture to render: a file; a folder is refused with the command that renders one."""
+
+    def __init__(self) -> None:
+        super().__init__(dir_okay=False)
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, str) and os.path.isdir(value):
+            batch = f"bvhrender batch {shlex.quote(value)} -o OUT_DIR"
+            self.fail(f"{value!r} is a folder; to render every capture in it: {batch}", param, ctx)
+        return super().convert(value, param, ctx)
 
 
 TIME = TimeType()
