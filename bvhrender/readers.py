@@ -32,6 +32,21 @@ _EXPECTED = f"{joints.POSITION_LAYOUTS}, HumanML3D/KIT feature vectors (frames, 
 _STACKS = ("samples", "batch")  # the layouts of several samples in one array
 
 
+# Files that research code and pipelines keep motion in, which bvhrender does not read: what each
+# is and what to give instead (any other name is read as BVH, as some exporters name theirs .txt).
+_PICKLED = "save the arrays with np.save or np.savez"
+_FOREIGN = {
+    ".pt": ("a PyTorch file (reading one can run code)", "save the tensor with np.save(path, tensor.cpu().numpy())"),
+    ".pth": ("a PyTorch file (reading one can run code)", "save the tensor with np.save(path, tensor.cpu().numpy())"),
+    ".ckpt": ("a model checkpoint, not motion", "give the motion the model generates"),
+    ".pkl": ("a pickle (reading one can run code)", _PICKLED),
+    ".pickle": ("a pickle (reading one can run code)", _PICKLED),
+    ".joblib": ("a joblib pickle (reading one can run code)", _PICKLED),
+    ".fbx": ("FBX", "export the animation as BVH (Blender, MotionBuilder and Maya do)"),
+    ".c3d": ("C3D marker data", "solve it onto a skeleton and export BVH"),
+}
+
+
 TOGETHER = ("grid", "overlay")  # layouts that draw a file's samples into one output, not one each
 
 
@@ -53,6 +68,9 @@ def load(path: str | os.PathLike, read: ReadOptions | None = None, **fields: Any
         hint = "; to parse BVH text use loads()" if isinstance(path, (bytes, bytearray)) else ""
         raise OptionError("path", f"load() takes a file path (str or os.PathLike), got {type(path).__name__}{hint}")
     read = (read or ReadOptions()).replace(**fields)
+    foreign = _FOREIGN.get(os.path.splitext(os.fspath(path))[1].lower())
+    if foreign is not None:
+        raise InputError(f"{foreign[0]}; bvhrender reads .bvh, .npy and .npz: {foreign[1]}", os.fspath(path))
     if not is_array_file(path):
         return read_bvh(path, read)
     found = motions(arrays.read(path, key=read.key), read, os.fspath(path))

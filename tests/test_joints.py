@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import pickle
 import tracemalloc
+import zipfile
 
 import imageio.v3 as iio
 import numpy as np
@@ -208,6 +209,33 @@ def test_a_pickle_that_would_run_code_is_refused_and_runs_nothing(tmp_path):
         bvhrender.load(path)
     result = run_bvhrender(path, "-o", tmp_path / "out.mp4")
     assert_one_line_error(result, str(path), "refused to unpickle")
+    assert not victim.exists() and not (tmp_path / "out.mp4").exists()
+
+
+def test_pytorch_pickle_and_fbx_files_are_refused_unread_with_what_to_give_instead(tmp_path):
+    """A .pt (a zip holding a pickle, which NumPy would open as an archive) or a .pkl is refused
+    by its name before a byte is read: nothing in it runs, and the line says what to save."""
+    victim = tmp_path / "pwned.txt"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(victim), "w"))
+
+    with zipfile.ZipFile(tmp_path / "motion.pt", "w") as archive:
+        archive.writestr("archive/data.pkl", pickle.dumps(Payload()))
+    (tmp_path / "motion.pkl").write_bytes(pickle.dumps(Payload()))
+    (tmp_path / "take.fbx").write_bytes(b"Kaydara FBX Binary  \x00")
+    advice = {"motion.pt": "a PyTorch file (reading one can run code); bvhrender reads .bvh, .npy and .npz: "
+                           "save the tensor with np.save(path, tensor.cpu().numpy())",
+              "motion.pkl": "a pickle (reading one can run code); bvhrender reads .bvh, .npy and .npz: save the "
+                            "arrays with np.save or np.savez",
+              "take.fbx": "FBX; bvhrender reads .bvh, .npy and .npz: export the animation as BVH"}
+    for name, says in advice.items():
+        with pytest.raises(InputError) as info:
+            bvhrender.load(tmp_path / name)
+        assert str(info.value).startswith(f"{tmp_path / name}: {says}")
+    result = run_bvhrender(tmp_path / "motion.pt", "-o", tmp_path / "out.mp4")
+    assert_one_line_error(result, str(tmp_path / "motion.pt"), "PyTorch")
     assert not victim.exists() and not (tmp_path / "out.mp4").exists()
 
 
