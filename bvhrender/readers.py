@@ -34,14 +34,11 @@ _STACKS = ("samples", "batch")  # the layouts of several samples in one array
 
 # Files that research code and pipelines keep motion in, which bvhrender does not read: what each
 # is and what to give instead (any other name is read as BVH, as some exporters name theirs .txt).
-_PICKLED = "save the arrays with np.save or np.savez"
+_TORCH = ("a PyTorch file (reading one can run code)", "save the tensor with np.save(path, tensor.cpu().numpy())")
+_PICKLE = ("a pickle (reading one can run code)", "save the arrays with np.save or np.savez")
 _FOREIGN = {
-    ".pt": ("a PyTorch file (reading one can run code)", "save the tensor with np.save(path, tensor.cpu().numpy())"),
-    ".pth": ("a PyTorch file (reading one can run code)", "save the tensor with np.save(path, tensor.cpu().numpy())"),
+    ".pt": _TORCH, ".pth": _TORCH, ".pkl": _PICKLE, ".pickle": _PICKLE, ".joblib": _PICKLE,
     ".ckpt": ("a model checkpoint, not motion", "give the motion the model generates"),
-    ".pkl": ("a pickle (reading one can run code)", _PICKLED),
-    ".pickle": ("a pickle (reading one can run code)", _PICKLED),
-    ".joblib": ("a joblib pickle (reading one can run code)", _PICKLED),
     ".fbx": ("FBX", "export the animation as BVH (Blender, MotionBuilder and Maya do)"),
     ".c3d": ("C3D marker data", "solve it onto a skeleton and export BVH"),
 }
