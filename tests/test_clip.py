@@ -107,7 +107,7 @@ def test_a_resampled_range_lasts_as_long_as_the_range(fps, frames):
 
 
 def test_a_resampled_range_at_the_captures_end_stops_at_its_last_frame():
-    clip = bvhrender.load(WALK)  # 101 frames at 24 fps: the last at 4.1667 s, 125 frames of 30 fps on
+    clip = bvhrender.load(WALK)  # 101 frames at 24 fps: from 1 s to the last, at 4.1667 s, 96 frames of 30 fps
     scene = bvhrender.prepare(clip, bvhrender.RenderOptions(start="1s", fps=30, width=64, height=48))
     before, weight = scene.timelines[0].sources(np.arange(scene.length))
     assert scene.length == 96 and before[-1] + weight[-1] == pytest.approx(100, abs=1e-3)
