@@ -71,12 +71,13 @@ def load(source: str | os.PathLike | np.ndarray, frames: int, where: str) -> np.
     ``RenderError`` naming the clip ``where``."""
     if isinstance(source, np.ndarray):
         array, name = source, "the targets given"
+        these = name
     else:
         array, name = _read(source), os.fspath(source)
         check_shape(array, repr(name))
+        these = f"the targets in {name}"
     if array.ndim == 3 and len(array) != frames:
-        raise RenderError(f"{where}: {name if isinstance(source, np.ndarray) else 'the targets in ' + name} "
-                          f"have {len(array)} frames, the clip {frames}")
+        raise RenderError(f"{where}: {these} have {len(array)} frames, the clip {frames}")
     out = np.asarray(array, np.float64).reshape(-1, *array.shape[-2:])
     if np.isinf(out).any():  # NaN is "no target"; an infinity is no place
         frame, k = (int(i) for i in np.argwhere(np.isinf(out).any(axis=2))[0])
